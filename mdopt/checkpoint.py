@@ -7,6 +7,12 @@ space. It is written atomically (write, then rename) after a generation once ``i
 have passed since the last one (0: after every generation), and after the last one. The
 history's rows are made durable first, so the history always holds at least the
 checkpoint's evaluations; a resumed run runs again, identically, what came after it.
+
+Nevergrad's archive of every point it was told grows with the run, and so does the time
+to pickle it (about 25 ms after 1,000 evaluations of the race car, ten times that after
+10,000). With a positive ``interval``, the wait between checkpoints therefore also grows
+so that writing them takes at most ``MAX_SHARE`` of the run's time, as Ray Tune's
+automatic experiment checkpointing does.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from .outputs import HistoryWriter, atomic_write
 from .tracking.base import Tracker
 
 CHECKPOINT = "checkpoint.pkl"
+MAX_SHARE = 0.02  # of the wall time, spent writing checkpoints (when ``interval`` > 0)
 _FORMAT = 1
 
 
@@ -80,31 +87,32 @@ class Checkpointer(Observer):
     """Saves checkpoints as the run goes; observes after the history and tracker observers."""
 
     def __init__(
-        self, run_dir: Path, fingerprint: dict[str, Any], tracker: Tracker, history: HistoryWriter,
-        budget: int, interval: float,
+        self, run_dir: Path, fingerprint: dict[str, Any], tracker: Tracker, history: HistoryWriter, interval: float,
     ) -> None:
         self.run_dir = run_dir
         self.fingerprint = fingerprint
         self.tracker = tracker
         self.history = history
-        self.budget = budget
         self.interval = interval
         self.enabled = True
         self._last = time.monotonic()
+        self._wait = interval
 
     def save(self, state: LoopState) -> None:
+        started = time.monotonic()
         self.history.sync()
+        if self.enabled:
+            try:
+                save(self.run_dir, Checkpoint(state, self.fingerprint, self.tracker.run_id))
+            except Exception as error:  # pickle raises whatever the object does
+                # Some optimisers hold threads or handles (Nevergrad's recast ones): run on, say so once.
+                self.enabled = False
+                print(f"mdopt: this optimiser cannot be checkpointed ({type(error).__name__}: {error}); "
+                      "the run goes on without checkpoints and cannot be resumed", file=sys.stderr)
         self._last = time.monotonic()
-        if not self.enabled:
-            return
-        try:
-            save(self.run_dir, Checkpoint(state, self.fingerprint, self.tracker.run_id))
-        except Exception as error:  # pickle raises whatever the object does
-            # Some optimisers hold threads or handles (Nevergrad's recast ones): run on, say so once.
-            self.enabled = False
-            print(f"mdopt: this optimiser cannot be checkpointed ({type(error).__name__}: {error}); "
-                  "the run goes on without checkpoints and cannot be resumed", file=sys.stderr)
+        if self.interval > 0:
+            self._wait = max(self.interval, (self._last - started) / MAX_SHARE)
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
-        if state.evaluations >= self.budget or time.monotonic() - self._last >= self.interval:
+        if time.monotonic() - self._last >= self._wait:  # the run saves the last one itself
             self.save(state)

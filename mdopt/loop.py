@@ -118,22 +118,23 @@ class OptimisationLoop:
         started = time.perf_counter()
         settings = self.settings
         size = min(settings.num_workers, settings.budget - state.evaluations)
-        proposals = [state.optimizer.ask() for _ in range(size)]
-        candidates = [
-            Candidate(
-                index=state.evaluations + i,
-                generation=state.generation,
-                params=p.params,
-                seed=candidate_seed(settings.seed, state.evaluations + i),
-            )
-            for i, p in enumerate(proposals)
-        ]
-        outcomes = self.executor.evaluate(candidates)
-        evaluations = tuple(
-            Evaluation(c, o, loss_of(o, settings.penalty)) for c, o in zip(candidates, outcomes, strict=True)
-        )
-        for proposal, evaluation in zip(proposals, evaluations):
-            state.optimizer.tell(proposal, evaluation.loss)
+        # Every candidate goes to the executor as soon as it is asked for, and every outcome is
+        # told as soon as it and those before it are in, so the head's work overlaps the
+        # workers'. All asks come before all tells, so the optimiser sees the same sequence
+        # of calls whatever the timing.
+        proposals, candidates = [], []
+        for i in range(size):
+            proposal = state.optimizer.ask()
+            index = state.evaluations + i
+            candidate = Candidate(index, state.generation, proposal.params, candidate_seed(settings.seed, index))
+            self.executor.submit(candidate)
+            proposals.append(proposal)
+            candidates.append(candidate)
+        evaluations: list[Evaluation] = []
+        for proposal, candidate, outcome in zip(proposals, candidates, self.executor.results(), strict=True):
+            evaluations.append(Evaluation(candidate, outcome, loss_of(outcome, settings.penalty)))
+            state.optimizer.tell(proposal, evaluations[-1].loss)
+        outcomes = [e.outcome for e in evaluations]
 
         improved = False
         for evaluation in evaluations:
@@ -146,7 +147,7 @@ class OptimisationLoop:
         best = state.best.outcome.objective if state.best else math.nan
         unit = np.array([self.space.unit(c.params) for c in candidates])
         stats = summarise(state.generation, state.evaluations, best, outcomes, unit, state.elapsed)
-        report = GenerationReport(stats, evaluations, state.best, improved)
+        report = GenerationReport(stats, tuple(evaluations), state.best, improved)
         state.stats.append(stats)
         state.generation += 1
         for observer in self.observers:

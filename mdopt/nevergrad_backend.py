@@ -91,6 +91,7 @@ class NevergradOptimizer(Optimizer):
         family = _configured(spec)
         self.name = spec.name
         self._optimizer = family(parametrization=space.parametrization(seed), budget=budget, num_workers=num_workers)
+        self._sped_up = False
 
     @property
     def native(self) -> Any:
@@ -119,6 +120,11 @@ class NevergradOptimizer(Optimizer):
             candidate = self._optimizer.ask()
         except Exception as error:  # a bug inside the library, named rather than dumped
             raise OptimizerError(f"Nevergrad's {self.name} failed in ask: {type(error).__name__}: {error}") from error
+        if not self._sped_up:  # after the first ask, once wrappers have made their inner optimisers
+            from .nevergrad_cma import speed_up
+
+            speed_up(self._optimizer)
+            self._sped_up = True
         return candidate, candidate.value
 
     def _tell(self, token: Any, loss: float) -> None:

@@ -172,7 +172,7 @@ class FloatVector:
         return [f"{self.name}[{i}]" for i in range(self.size)]
 
     def flatten(self, value: Any) -> list[Any]:
-        return [float(v) for v in value]
+        return np.asarray(value, dtype=float).tolist()
 
     def unit(self, value: Any) -> np.ndarray:
         return (np.asarray(value, dtype=float) - self._lo) / (self._hi - self._lo)
@@ -275,7 +275,7 @@ class Choice:
         return [self.name]
 
     def flatten(self, value: Any) -> list[Any]:
-        return [value]
+        return [str(value).lower() if isinstance(value, (bool, np.bool_)) else value]
 
     def unit(self, value: Any) -> np.ndarray:
         # Each option owns an equal slice of [0, 1], in the order given.

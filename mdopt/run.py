@@ -31,6 +31,7 @@ from .registry import registry
 from .space import SearchSpace
 from .stats import GenerationStats
 from .system import BestResult, System, SystemSetup
+from .threads import one_native_thread
 from .tracking.base import RunInfo
 
 CONFIG = "config.yaml"
@@ -169,7 +170,7 @@ def run(config: Mapping[str, Any], run_dir: Path, launch_dir: Path | None = None
     if state.best is not None:
         best_writer.write(state.best)
     checkpointer = Checkpointer(
-        run_dir, run_fingerprint, tracker, history, settings.budget, float(cfg.get("checkpoint_interval", 1.0))
+        run_dir, run_fingerprint, tracker, history, float(cfg.get("checkpoint_interval", 1.0))
     )
     observers = [history, best_writer, tracker, Progress(settings.budget, str(cfg.get("progress", "auto"))),
                  checkpointer]
@@ -181,7 +182,8 @@ def run(config: Mapping[str, Any], run_dir: Path, launch_dir: Path | None = None
                 tracker.catch_up(state.stats)
             executor.start(setup.make_evaluator)
             started = time.perf_counter()
-            OptimisationLoop(space, executor, settings, observers).run(state, should_stop=interrupt.requested)
+            with one_native_thread():  # after every import, so every BLAS the head loaded is limited
+                OptimisationLoop(space, executor, settings, observers).run(state, should_stop=interrupt.requested)
             loop_seconds = time.perf_counter() - started
             checkpointer.save(state)
             status = "KILLED" if state.evaluations < settings.budget else "FINISHED"

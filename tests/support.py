@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+import time
 from pathlib import Path
 
 #: An environment variable each test run sets to its own value; every process it starts inherits it.
@@ -52,3 +53,14 @@ def marked(mark: str) -> dict[int, str]:
         except OSError:
             continue
     return found
+
+
+class SlowToPickle:
+    """An object that takes ``seconds`` to pickle, standing in for a large optimiser state."""
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+
+    def __reduce__(self) -> tuple[type, tuple[float]]:
+        time.sleep(self.seconds)
+        return SlowToPickle, (self.seconds,)

@@ -71,3 +71,29 @@ def test_same_seed_same_proposals():
 
     assert first_values(1) == first_values(1)
     assert first_values(1) != first_values(2)
+
+
+def test_cma_speed_up_changes_no_number_through_restarts_and_pickling():
+    import pickle
+
+    import nevergrad as ng
+    import numpy as np
+
+    from mdopt.nevergrad_cma import CachedCMA
+
+    space = SearchSpace([Float(f"x{i}", "control", -1.0, 1.0) for i in range(2)])
+    ours = NevergradOptimizer(OptimizerSpec("nevergrad", "CMA"), space, 1600, 4, 0)
+    plain = ng.optimizers.registry["CMA"](parametrization=space.parametrization(0), budget=1600, num_workers=4)
+    strategies = set()
+    for generation in range(400):
+        if generation == 200:
+            ours = pickle.loads(pickle.dumps(ours))  # as a checkpoint and a resume do
+        asked, expected = [ours.ask() for _ in range(4)], [plain.ask() for _ in range(4)]
+        for proposal, candidate in zip(asked, expected, strict=True):
+            assert np.array_equal(proposal.token.value, candidate.value)
+            loss = float(np.sum((candidate.value - 0.3) ** 2))
+            ours.tell(proposal, loss)
+            plain.tell(candidate, loss)
+        strategies.add(id(ours.native.optim._es))
+    assert type(ours.native.optim) is CachedCMA
+    assert len(strategies) > 2  # the strategy converged and was restarted, by Nevergrad's own code

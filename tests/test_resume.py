@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import pickle
+import time
 
 import pytest
 import yaml
@@ -15,6 +16,7 @@ from mdopt.loop import LoopState
 from mdopt.outputs import HistoryWriter
 from mdopt.tracking import NullTracker
 from mdopt.run import run
+from support import SlowToPickle
 from support import history_without_times as _without_times
 
 
@@ -25,11 +27,11 @@ def test_the_run_ends_with_a_checkpoint_of_its_final_state(tmp_path, make_config
     assert not (tmp_path / "run" / f".{CHECKPOINT}.tmp").exists()
 
 
-@pytest.mark.parametrize(("interval", "saved"), [(0.0, [8, 16, 24]), (3600.0, [None, None, 24])])
-def test_checkpoints_follow_the_interval_and_always_the_last_generation(tmp_path, interval, saved):
+@pytest.mark.parametrize(("interval", "saved"), [(0.0, [8, 16, 24]), (3600.0, [None, None, None])])
+def test_checkpoints_follow_the_interval(tmp_path, interval, saved):
     space = SearchSpace([Float("x", "control", 0.0, 1.0)])
     history = HistoryWriter(tmp_path / "history.csv", space, ())
-    checkpointer = Checkpointer(tmp_path, {}, NullTracker(), history, budget=24, interval=interval)
+    checkpointer = Checkpointer(tmp_path, {}, NullTracker(), history, interval=interval)
     state = LoopState(optimizer=None)  # type: ignore[arg-type]  # only counters are read here
     seen = []
     for evaluations in (8, 16, 24):
@@ -38,6 +40,20 @@ def test_checkpoints_follow_the_interval_and_always_the_last_generation(tmp_path
         path = tmp_path / CHECKPOINT
         seen.append(pickle.loads(path.read_bytes()).state.evaluations if path.exists() else None)
     assert seen == saved
+
+
+def test_slow_checkpoints_are_spaced_out_to_a_small_share_of_the_time(tmp_path):
+    space = SearchSpace([Float("x", "control", 0.0, 1.0)])
+    history = HistoryWriter(tmp_path / "history.csv", space, ())
+    checkpointer = Checkpointer(tmp_path, {}, NullTracker(), history, interval=0.001)
+    state = LoopState(optimizer=SlowToPickle(0.05))  # type: ignore[arg-type]
+    saved = []
+    for evaluations in (8, 16, 24):
+        state.evaluations = evaluations
+        time.sleep(0.01)  # past the interval
+        checkpointer.on_generation(None, state)  # type: ignore[arg-type]
+        saved.append(pickle.loads((tmp_path / CHECKPOINT).read_bytes()).state.evaluations)
+    assert saved == [8, 8, 8]  # each save took >= 0.05 s, so the next waits >= 0.05 / MAX_SHARE
 
 
 def test_ctrl_c_stops_after_the_generation_and_resume_matches_an_uninterrupted_run(tmp_path, make_config):

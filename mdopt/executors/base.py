@@ -1,14 +1,17 @@
-"""The executor seam: hand a batch of candidates to workers, get their outcomes back in order.
+"""The executor seam: candidates go to workers as the optimiser proposes them, outcomes come back in order.
 
 An executor builds one evaluator per worker with the system's factory, once, in ``start``.
-``evaluate`` returns outcomes in the order of the candidates, whatever order the workers
-finish in, so results never depend on scheduling.
+Each generation, the loop ``submit``s every candidate as soon as it is asked for (so the
+workers start on the first while the head still asks for the rest), then reads
+``results``: the outcomes in the order of submission, each as soon as it and those before
+it are done, so the head tells the optimiser while the workers finish the generation.
+The order never depends on scheduling, so neither do results.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from types import TracebackType
 
 from ..system import Candidate, EvaluatorFactory, Outcome
@@ -22,15 +25,25 @@ class Executor(ABC):
 
     @abstractmethod
     def start(self, make_evaluator: EvaluatorFactory) -> None:
-        """Called once before the first batch: start workers and build their evaluators."""
+        """Called once before the first generation: start workers and build their evaluators."""
 
     @abstractmethod
-    def evaluate(self, candidates: Sequence[Candidate]) -> list[Outcome]:
-        """Called once per generation: the outcomes of ``candidates``, in the same order."""
+    def submit(self, candidate: Candidate) -> None:
+        """Called for each candidate of a generation, as soon as it is asked for: start it if a worker is free."""
+
+    @abstractmethod
+    def results(self) -> Iterator[Outcome]:
+        """Called once per generation, after its last ``submit``: every submitted candidate's outcome, in order."""
 
     @abstractmethod
     def close(self) -> None:
         """Called once at the end, also after an error: stop every worker. Safe to call twice."""
+
+    def evaluate(self, candidates: Sequence[Candidate]) -> list[Outcome]:
+        """The outcomes of a whole batch, in order."""
+        for candidate in candidates:
+            self.submit(candidate)
+        return list(self.results())
 
     def __enter__(self) -> "Executor":
         return self

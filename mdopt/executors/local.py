@@ -1,10 +1,14 @@
 """A pool of local worker processes, each building its evaluator once.
 
 Batch size and process count are separate: a generation of 24 candidates runs on 2
-processes, each taking the next candidate as soon as it is free. The pool watches its
-workers: one that dies (killed, out of memory) has its candidate retried on a fresh
-worker, and one that runs past ``eval_timeout`` is killed and its candidate recorded as
-failed. Outcomes come back in the candidates' order, so scheduling never shows in results.
+processes. Each worker holds up to ``_DEPTH`` candidates: the one it is evaluating and the
+next, already in its pipe, so it never idles for a round trip to the head between two
+evaluations (on a VM that round trip, with the caches gone cold, cost a sixth of each
+evaluation). The pool watches its workers: one that dies (killed, out of memory) has the
+candidate it was evaluating retried on a fresh worker (and the one queued behind it
+handed out again), and one that runs past ``eval_timeout`` is killed and its candidate
+recorded as failed. Outcomes come back in the candidates' order, so scheduling never
+shows in results.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ import multiprocessing
 import signal
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
@@ -21,9 +25,12 @@ from typing import Any
 from ..errors import ConfigError, EvaluationError
 from ..evaluation import evaluate_safely
 from ..system import Candidate, EvaluatorFactory, Outcome
+from ..threads import one_native_thread
 from .base import Executor
+from .inflight import InFlight
 
 _START_TIMEOUT = 300.0  # seconds a new worker may take to import and build its evaluator
+_DEPTH = 2  # candidates a worker holds at once: the one it evaluates, and the next
 
 
 def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> None:
@@ -34,6 +41,7 @@ def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> No
     except Exception as error:
         connection.send(("error", f"{type(error).__name__}: {error}"))
         return
+    one_native_thread()
     connection.send(("ready", None))
     while True:
         try:
@@ -42,8 +50,8 @@ def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> No
             return
         if message is None:
             return
-        slot, candidate = message
-        connection.send((slot, evaluate_safely(evaluator, candidate)))
+        ticket, candidate = message
+        connection.send((ticket, evaluate_safely(evaluator, candidate)))
 
 
 @dataclass
@@ -51,7 +59,9 @@ class _Worker:
     process: Any
     connection: Connection
     ready: bool = False
-    slot: int | None = None
+    #: The tickets of the candidates sent to this worker and not yet answered, in the order it takes them.
+    tickets: deque[int] = field(default_factory=deque)
+    #: When the worker started on ``tickets[0]``.
     started_at: float = 0.0
     born: float = field(default_factory=time.monotonic)
 
@@ -70,10 +80,10 @@ class LocalExecutor(Executor):
             raise ConfigError(f"unknown executor.start_method {start_method!r}; choose one of: {', '.join(methods)}")
         self.parallelism = processes
         self._eval_timeout = eval_timeout
-        self._max_retries = max_retries
         self._context = multiprocessing.get_context(start_method)
         self._workers: list[_Worker] = []
         self._make_evaluator: EvaluatorFactory | None = None
+        self._flight = InFlight(max_retries)
         #: How many workers died or were killed and replaced, over the executor's life.
         self.replaced = 0
 
@@ -126,6 +136,8 @@ class LocalExecutor(Executor):
         worker.ready = True
 
     def _replace(self, worker: _Worker) -> None:
+        """Kill ``worker`` and start another in its place; the candidates it held but never started go back."""
+        self._flight.hand_back(list(worker.tickets))
         if worker.process.is_alive():
             worker.process.kill()
         worker.process.join()
@@ -135,81 +147,84 @@ class LocalExecutor(Executor):
 
     # -- evaluation -------------------------------------------------------------------------
 
-    def evaluate(self, candidates: Sequence[Candidate]) -> list[Outcome]:
+    def submit(self, candidate: Candidate) -> None:
         if not self._workers:
             raise EvaluationError("the local executor was not started")
-        results: list[Outcome | None] = [None] * len(candidates)
-        waiting = deque(range(len(candidates)))
-        attempts = [0] * len(candidates)
-        while waiting or any(w.slot is not None for w in self._workers):
-            self._dispatch(waiting, candidates)
-            self._collect(waiting, results, attempts)
-        return [r for r in results if r is not None]
+        self._flight.add(candidate)
+        self._collect(block=False)  # free the workers that have finished meanwhile
+        self._dispatch()
 
-    def _dispatch(self, waiting: deque[int], candidates: Sequence[Candidate]) -> None:
-        for worker in self._workers:
-            if not waiting:
-                return
-            if worker.ready and worker.slot is None:
-                slot = waiting.popleft()
-                worker.slot, worker.started_at = slot, time.monotonic()
-                try:
-                    worker.connection.send((slot, candidates[slot]))
-                except (OSError, ValueError):
-                    pass  # it died; the sentinel will tell, and the slot is retried
+    def results(self) -> Iterator[Outcome]:
+        return self._flight.outcomes(self._progress)
 
-    def _collect(self, waiting: deque[int], results: list[Outcome | None], attempts: list[int]) -> None:
-        watched = [w for w in self._workers if w.slot is not None or not w.ready]
+    def _progress(self) -> None:
+        self._dispatch()
+        self._collect(block=True)
+
+    def _dispatch(self) -> None:
+        # One candidate to every free worker first, then a second to each to queue behind it.
+        flight = self._flight
+        for depth in range(_DEPTH):
+            for worker in self._workers:
+                if not flight.waiting:
+                    return
+                if worker.ready and len(worker.tickets) == depth:
+                    ticket = flight.waiting.popleft()
+                    if not worker.tickets:
+                        worker.started_at = time.monotonic()
+                    worker.tickets.append(ticket)
+                    try:
+                        worker.connection.send((ticket, flight.pending[ticket]))
+                    except (OSError, ValueError):
+                        pass  # it died; the sentinel will tell, and its candidates are handed out again
+
+    def _collect(self, block: bool) -> None:
+        watched = [w for w in self._workers if w.tickets or not w.ready]
+        if not watched:
+            return
         handles: list[Any] = [w.connection for w in watched] + [w.process.sentinel for w in watched]
-        for handle in wait(handles, timeout=self._wait_timeout(watched)):
+        for handle in wait(handles, timeout=self._wait_timeout(watched) if block else 0.0):
             worker = next((w for w in watched if handle in (w.connection, w.process.sentinel)), None)
             if worker is None or worker not in self._workers:
                 continue  # already replaced during this round
-            self._receive(worker, waiting, results, attempts)
+            self._receive(worker)
         if self._eval_timeout is not None:
             now = time.monotonic()
             for worker in list(self._workers):
-                if worker.slot is not None and now - worker.started_at > self._eval_timeout:
-                    results[worker.slot] = Outcome.failure(
+                if worker.tickets and now - worker.started_at > self._eval_timeout:
+                    self._flight.finish(worker.tickets.popleft(), Outcome.failure(
                         f"timeout: evaluation ran past eval_timeout={self._eval_timeout:g} s"
-                    )
+                    ))
                     self._replace(worker)
 
-    def _receive(
-        self, worker: _Worker, waiting: deque[int], results: list[Outcome | None], attempts: list[int]
-    ) -> None:
+    def _receive(self, worker: _Worker) -> None:
         try:
             if worker.connection.poll():
                 message = worker.connection.recv()
                 if not worker.ready:
                     self._on_ready(worker, message)
                 else:
-                    slot, outcome = message
-                    results[slot] = outcome
-                    worker.slot = None
+                    ticket, outcome = message
+                    worker.tickets.remove(ticket)
+                    worker.started_at = time.monotonic()  # it has taken the next one, if any
+                    self._flight.finish(ticket, outcome)
                 return
         except (EOFError, OSError):
             pass
         if worker.process.is_alive():
             return
-        # The worker died: retry its candidate elsewhere, up to max_retries times.
-        slot = worker.slot
-        if not worker.ready and slot is None:
+        # The worker died: retry the candidate it was on elsewhere, up to max_retries times;
+        # the one queued behind it was never started and goes back as it is.
+        if not worker.ready and not worker.tickets:
             code = worker.process.exitcode
             raise EvaluationError(f"a worker exited with code {code} before it was ready")
-        if slot is not None:
-            attempts[slot] += 1
-            if attempts[slot] > self._max_retries:
-                results[slot] = Outcome.failure(
-                    f"worker died {attempts[slot]} times on this candidate (exit code {worker.process.exitcode})"
-                )
-            else:
-                waiting.appendleft(slot)
+        if worker.tickets:
+            self._flight.lost(worker.tickets.popleft(), "worker", f" (exit code {worker.process.exitcode})")
         self._replace(worker)
 
     def _wait_timeout(self, watched: list[_Worker]) -> float | None:
         if self._eval_timeout is None:
             return None
         now = time.monotonic()
-        remaining = [self._eval_timeout - (now - w.started_at) for w in watched if w.slot is not None]
+        remaining = [self._eval_timeout - (now - w.started_at) for w in watched if w.tickets]
         return max(0.0, min(remaining)) + 0.01 if remaining else None

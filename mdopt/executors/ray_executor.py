@@ -3,11 +3,14 @@
 One actor per worker builds its evaluator (its own simulator) once and evaluates the
 candidates it is sent. By default a local Ray instance is started for the run and shut
 down after it; ``address=auto`` or ``ray://HOST:PORT`` joins an existing cluster instead,
-which is then left running. Like the local pool, an actor that dies has its candidate
-retried on a replacement, and one that runs past ``eval_timeout`` is killed and its
-candidate recorded as failed. A replacement is sent work only once it has built its
-evaluator, so its start-up never counts against ``eval_timeout``. Outcomes come back in
-the candidates' order.
+which is then left running. A Ray call costs about a millisecond, so a call carries
+several candidates (fewer as the generation drains), and each actor holds two calls, the
+one it runs and the next (Ray runs an actor's calls in order). Like the local pool, an
+actor that dies has its candidates retried on a replacement (one per call from then on,
+so only the one that kills its worker uses up its retries), and one that runs past
+``eval_timeout`` is killed and its candidate recorded as failed. A replacement is sent
+work only once it has built its evaluator, so its start-up never counts against
+``eval_timeout``. Outcomes come back in the candidates' order.
 """
 
 from __future__ import annotations
@@ -15,14 +18,17 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Iterator
 from typing import Any
 
 from ..errors import ConfigError, EvaluationError
 from ..system import Candidate, EvaluatorFactory, Outcome
 from .base import Executor
+from .inflight import InFlight
 
 _START_TIMEOUT = 300.0
+_DEPTH = 2  # calls an actor holds at once: the one it runs, and the next, so it never waits for the driver
+_MAX_CHUNK = 8  # candidates in one call, at most
 
 
 class _Worker:
@@ -32,20 +38,22 @@ class _Worker:
         import signal
 
         from ..registry import registry
+        from ..threads import one_native_thread
 
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
         registry()  # load the installed plugins inside the worker, as on the driver
         self._evaluator = make_evaluator()
+        one_native_thread()
 
     def pid(self) -> int:
         import os
 
         return os.getpid()
 
-    def evaluate(self, candidate: Candidate) -> Outcome:
+    def evaluate(self, candidates: list[Candidate]) -> list[Outcome]:
         from ..evaluation import evaluate_safely
 
-        return evaluate_safely(self._evaluator, candidate)
+        return [evaluate_safely(self._evaluator, candidate) for candidate in candidates]
 
 
 class RayExecutor(Executor):
@@ -62,9 +70,13 @@ class RayExecutor(Executor):
         self._address = address
         self._num_cpus = num_cpus
         self._eval_timeout = eval_timeout
-        self._max_retries = max_retries
         self._actors: list[Any] = []
         self._starting: dict[int, Any] = {}  # position of a replacement -> its readiness ref
+        self._flight = InFlight(max_retries)
+        # Each actor's queue holds (ref, tickets) of the calls sent to it, in the order it runs them.
+        self._queues: list[deque[tuple[Any, tuple[int, ...]]]] = []
+        self._alone: set[int] = set()  # tickets that were in a call whose actor died: sent one per call
+        self._started_at: list[float] = []
         self._actor_class: Any = None
         self._make_evaluator: EvaluatorFactory | None = None
         self._started_ray = False
@@ -90,6 +102,8 @@ class RayExecutor(Executor):
         self._make_evaluator = make_evaluator
         self._actor_class = ray.remote(num_cpus=1, max_restarts=0)(_Worker)
         self._actors = [self._spawn() for _ in range(self.parallelism)]
+        self._queues = [deque() for _ in self._actors]
+        self._started_at = [0.0] * len(self._actors)
         self._await([a.pid.remote() for a in self._actors])
 
     def _spawn(self) -> Any:
@@ -117,64 +131,104 @@ class RayExecutor(Executor):
                 ray.kill(actor)
             except Exception:  # already dead
                 pass
-        self._actors = []
+        self._actors, self._queues, self._started_at = [], [], []
         self._starting = {}
         if self._started_ray and ray.is_initialized():
             ray.shutdown()
             self._started_ray = False
 
-    def evaluate(self, candidates: Sequence[Candidate]) -> list[Outcome]:
-        import ray
-
+    def submit(self, candidate: Candidate) -> None:
         if not self._actors:
             raise EvaluationError("the Ray executor was not started")
-        results: list[Outcome | None] = [None] * len(candidates)
-        attempts = [0] * len(candidates)
-        waiting = deque(range(len(candidates)))
-        busy: dict[Any, tuple[int, int, float]] = {}  # ref -> (actor position, slot, start time)
-        # Replacements still building their evaluator (perhaps since the last generation) get no work yet.
-        idle = deque(p for p in range(len(self._actors)) if p not in self._starting)
-        while waiting or busy:
-            while waiting and idle:
-                position, slot = idle.popleft(), waiting.popleft()
-                ref = self._actors[position].evaluate.remote(candidates[slot])
-                busy[ref] = (position, slot, time.monotonic())
-            starting = {ref: position for position, ref in self._starting.items()}
-            ready, _ = ray.wait([*busy, *starting], num_returns=1, timeout=self._wait_timeout(busy))
-            for ref in ready:
-                if ref in starting:
-                    del self._starting[starting[ref]]
-                    self._await([ref])  # raises if the replacement could not build its evaluator
-                    idle.append(starting[ref])
-                    continue
-                position, slot, _started = busy.pop(ref)
-                try:
-                    results[slot] = ray.get(ref)
-                    idle.append(position)
-                except _worker_lost() as error:
-                    attempts[slot] += 1
-                    if attempts[slot] > self._max_retries:
-                        results[slot] = Outcome.failure(
-                            f"Ray worker died {attempts[slot]} times on this candidate: {_cause(error)}"
-                        )
-                    else:
-                        waiting.appendleft(slot)
-                    self._replace(position)
-            if self._eval_timeout is not None:
-                now = time.monotonic()
-                for ref, (position, slot, started) in list(busy.items()):
-                    if now - started > self._eval_timeout:
-                        del busy[ref]
-                        results[slot] = Outcome.failure(
-                            f"timeout: evaluation ran past eval_timeout={self._eval_timeout:g} s"
-                        )
-                        self._replace(position)
-        return [r for r in results if r is not None]
+        self._flight.add(candidate)
+        self._collect(block=False)  # free the actors that have finished meanwhile
+        self._dispatch()
 
-    def _replace(self, position: int) -> None:
-        """Kill the actor at ``position`` and start another there; it joins the idle ones once ready."""
+    def results(self) -> Iterator[Outcome]:
+        yield from self._flight.outcomes(self._progress)
+        self._alone.clear()
+
+    def _progress(self) -> None:
+        self._dispatch()
+        self._collect(block=True)
+
+    def _dispatch(self) -> None:
+        # One call to every free actor first, then a second to queue behind it (an actor runs
+        # its calls in order); replacements still building their evaluator get none yet.
+        for depth in range(_DEPTH):
+            for position, queue in enumerate(self._queues):
+                if not self._flight.waiting:
+                    return
+                if position not in self._starting and len(queue) == depth:
+                    tickets = self._chunk()
+                    if not queue:
+                        self._started_at[position] = time.monotonic()
+                    ref = self._actors[position].evaluate.remote([self._flight.pending[t] for t in tickets])
+                    queue.append((ref, tickets))
+
+    def _chunk(self) -> tuple[int, ...]:
+        """The next call's candidates: a Ray call costs about a millisecond, so send several.
+
+        Guided self-scheduling: a share of what is waiting, smaller as the generation drains,
+        so the actors finish together. One at a time under ``eval_timeout`` (which times a
+        single evaluation), and for candidates that were in a call whose actor died (so the
+        one that kills its worker is found, and only its retries count).
+        """
+        waiting = self._flight.waiting
+        first = waiting.popleft()
+        if self._eval_timeout is not None or first in self._alone:
+            return (first,)
+        size = min(_MAX_CHUNK, -(-(len(waiting) + 1) // (_DEPTH * len(self._queues))))
+        tickets = [first]
+        while len(tickets) < size and waiting and waiting[0] not in self._alone:
+            tickets.append(waiting.popleft())
+        return tuple(tickets)
+
+    def _collect(self, block: bool) -> None:
         import ray
 
+        running = {queue[0][0]: position for position, queue in enumerate(self._queues) if queue}
+        starting = {ref: position for position, ref in self._starting.items()}
+        if not running and not starting:
+            return
+        timeout = self._wait_timeout(running) if block else 0.0
+        ready, _ = ray.wait([*running, *starting], num_returns=1, timeout=timeout)
+        for ref in ready:
+            if ref in starting:
+                del self._starting[starting[ref]]
+                self._await([ref])  # raises if the replacement could not build its evaluator
+                continue
+            position = running[ref]
+            _, tickets = self._queues[position].popleft()
+            try:
+                for ticket, outcome in zip(tickets, ray.get(ref), strict=True):
+                    self._flight.finish(ticket, outcome)
+                self._started_at[position] = time.monotonic()  # it has taken the next one, if any
+            except _worker_lost() as error:
+                self._alone.update(tickets)
+                for ticket in reversed(tickets):
+                    self._flight.lost(ticket, "Ray worker", f": {_cause(error)}")
+                self._replace(position)
+        if self._eval_timeout is not None:
+            now = time.monotonic()
+            for position, queue in enumerate(self._queues):
+                if queue and now - self._started_at[position] > self._eval_timeout:
+                    _, (ticket,) = queue.popleft()  # one per call under eval_timeout
+                    self._flight.finish(ticket, Outcome.failure(
+                        f"timeout: evaluation ran past eval_timeout={self._eval_timeout:g} s"
+                    ))
+                    self._replace(position)
+
+    def _replace(self, position: int) -> None:
+        """Kill the actor at ``position`` and start another there; it gets work once ready.
+
+        The candidates queued behind the one it was on were never started: they are handed out again.
+        """
+        import ray
+
+        queue = self._queues[position]
+        self._flight.hand_back([ticket for _, tickets in queue for ticket in tickets])
+        queue.clear()
         try:
             ray.kill(self._actors[position])
         except Exception:
@@ -183,11 +237,11 @@ class RayExecutor(Executor):
         self._starting[position] = self._actors[position].pid.remote()
         self.replaced += 1
 
-    def _wait_timeout(self, busy: dict[Any, tuple[int, int, float]]) -> float | None:
-        if self._eval_timeout is None or not busy:  # nothing running: only replacements are awaited
+    def _wait_timeout(self, running: dict[Any, int]) -> float | None:
+        if self._eval_timeout is None or not running:  # nothing running: only replacements are awaited
             return None
         now = time.monotonic()
-        return max(0.0, min(self._eval_timeout - (now - s) for _, _, s in busy.values())) + 0.01
+        return max(0.0, min(self._eval_timeout - (now - self._started_at[p]) for p in running.values())) + 0.01
 
 
 def _worker_lost() -> tuple[type[Exception], ...]:

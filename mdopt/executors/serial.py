@@ -3,7 +3,7 @@ fastest evaluators, where starting processes costs more than it saves."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator
 
 from ..errors import EvaluationError
 from ..evaluation import evaluate_safely
@@ -16,14 +16,21 @@ class SerialExecutor(Executor):
 
     def __init__(self) -> None:
         self._evaluator: Evaluator | None = None
+        self._submitted: list[Candidate] = []
 
     def start(self, make_evaluator: EvaluatorFactory) -> None:
         self._evaluator = make_evaluator()
 
-    def evaluate(self, candidates: Sequence[Candidate]) -> list[Outcome]:
+    def submit(self, candidate: Candidate) -> None:
         if self._evaluator is None:
             raise EvaluationError("the serial executor was not started")
-        return [evaluate_safely(self._evaluator, c) for c in candidates]
+        self._submitted.append(candidate)
+
+    def results(self) -> Iterator[Outcome]:
+        submitted, self._submitted = self._submitted, []
+        for candidate in submitted:
+            yield evaluate_safely(self._evaluator, candidate)  # type: ignore[arg-type]  # checked in submit
 
     def close(self) -> None:
         self._evaluator = None
+        self._submitted = []

@@ -1,0 +1,47 @@
+"""A faster, identical ``es`` for Nevergrad's CMA: the same optimiser, without rebuilding a helper per call.
+
+Nevergrad's ``_CMA.es`` property builds a ``Normalizer`` of the parametrization every time
+it is read (to choose the initial step size, which only matters when the strategy is
+created), and it is read on every ask and every tell: about 0.25 ms a candidate in 100
+dimensions, half of Nevergrad's CMA cost. :class:`CachedCMA` returns the existing strategy
+when the property would, and defers to Nevergrad's own code whenever it would create or
+restart one, so every number it produces is the same. Instances are switched to it in
+place (``__class__``), which keeps all their state; the class lives at module level, so
+checkpoints pickle it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from nevergrad.optimization.optimizerlib import _CMA
+
+_CONTAINERS = ("_optim", "optims")  # where Nevergrad's wrappers (MetaCMA, NGOpt, portfolios) keep theirs
+
+
+class CachedCMA(_CMA):
+    @property
+    def es(self) -> Any:
+        strategy = self._es
+        if strategy is not None and (self._config.fcmaes or not strategy.stop()):
+            return strategy
+        return _CMA.es.fget(self)  # create or restart exactly as Nevergrad does
+
+
+def speed_up(optimizer: Any) -> None:
+    """Switch every plain Nevergrad CMA in ``optimizer``'s tree of wrapped optimisers to :class:`CachedCMA`.
+
+    Wrappers create their inner optimiser on first use, so call this after an ``ask``; it
+    reads private attributes only, never the properties that would create one.
+    """
+    pending, seen = [optimizer], set()
+    while pending:
+        current = pending.pop()
+        if current is None or id(current) in seen:
+            continue
+        seen.add(id(current))
+        if type(current) is _CMA:
+            current.__class__ = CachedCMA
+        for attribute in _CONTAINERS:
+            inner = getattr(current, "__dict__", {}).get(attribute)
+            pending.extend(inner if isinstance(inner, (list, tuple)) else [inner])
