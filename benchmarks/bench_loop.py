@@ -1,11 +1,13 @@
 """How fast the core's loop runs around a trivial evaluator, so it never dominates a fast simulator.
 
 Measures evaluations per second of a whole mdopt run (ask, evaluate, tell, history.csv,
-best.yaml, checkpoint, MLflow metrics) with the serial executor, excluding the start-up
+best.yaml, checkpoints, MLflow metrics) with the serial executor, excluding the start-up
 of the tracker, and the same Nevergrad ask/tell loop with no mdopt around it, as the
-baseline measured in the same process. Medians of several repeats.
+baseline measured in the same process. The three are measured in turn within each repeat
+(this VM's speed drifts by 10 to 20 % over minutes), and each figure is the median over
+the repeats; the ratio is the median of the per-repeat ratios.
 
-    python benchmarks/bench_loop.py [--budget 5000] [--repeats 5] [--num-workers 8]
+    python benchmarks/bench_loop.py [--budget 16000] [--repeats 5] [--num-workers 8] [--optimizers CMA ...]
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import nevergrad as ng
 import numpy as np
 
 from mdopt import hookimpl
+from mdopt.nevergrad_backend import PAPER_SIX
 from mdopt.registry import register_plugin
 from mdopt.run import run
 from mdopt.testing import quadratic_system
@@ -62,9 +65,10 @@ def nevergrad_rate(budget: int, optimizer: str, num_workers: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--budget", type=int, default=5000)
+    parser.add_argument("--budget", type=int, default=16000)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--num-workers", type=int, default=8)
+    parser.add_argument("--optimizers", nargs="+", default=list(PAPER_SIX), help="Nevergrad names")
     args = parser.parse_args()
     register_plugin(_Plugin(), "bench")
     with tempfile.TemporaryDirectory() as tmp:
@@ -72,12 +76,16 @@ def main() -> None:
         n = args.num_workers
         print(f"budget {args.budget}, num_workers {n}, serial executor, median of {args.repeats}")
         print(f"{'optimizer':<14}{'nevergrad alone':>18}{'mdopt, no tracking':>22}{'mdopt + MLflow':>18}{'ratio':>8}")
-        for optimizer in ("RandomSearch", "CMA"):
-            raw = statistics.median(nevergrad_rate(args.budget, optimizer, n) for _ in range(args.repeats))
-            bare = statistics.median(mdopt_rate(args.budget, optimizer, "none", workdir, n) for _ in range(args.repeats))
-            full = statistics.median(mdopt_rate(args.budget, optimizer, "mlflow", workdir, n)
-                                     for _ in range(args.repeats))
-            print(f"{optimizer:<14}{raw:>14,.0f}/s {bare:>18,.0f}/s {full:>14,.0f}/s {full / raw:>7.2f}")
+        for optimizer in args.optimizers:
+            mdopt_rate(args.budget // 4, optimizer, "mlflow", workdir, n)  # warm-up: creates the store
+            raw, bare, full = [], [], []
+            for _ in range(args.repeats):
+                raw.append(nevergrad_rate(args.budget, optimizer, n))
+                bare.append(mdopt_rate(args.budget, optimizer, "none", workdir, n))
+                full.append(mdopt_rate(args.budget, optimizer, "mlflow", workdir, n))
+            ratio = statistics.median(f / r for f, r in zip(full, raw))
+            print(f"{optimizer:<14}{statistics.median(raw):>14,.0f}/s {statistics.median(bare):>18,.0f}/s "
+                  f"{statistics.median(full):>14,.0f}/s {ratio:>7.2f}", flush=True)
 
 
 if __name__ == "__main__":

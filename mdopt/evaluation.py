@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
 
 from .system import Candidate, Evaluator, Outcome
 
@@ -27,4 +26,4 @@ def evaluate_safely(evaluator: Evaluator, candidate: Candidate) -> Outcome:
             outcome = Outcome.failure(f"penalty is {outcome.penalty}", metrics=outcome.metrics)
     except Exception as error:  # the evaluator's own bug or a simulator blow-up: record, don't crash
         outcome = Outcome.failure(f"{type(error).__name__}: {error}")
-    return replace(outcome, wall_time=time.perf_counter() - start)
+    return outcome.timed(time.perf_counter() - start)

@@ -9,6 +9,7 @@ loop's state is in :class:`LoopState`, which is what a checkpoint saves.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -84,8 +85,14 @@ class Observer:
 
 
 def candidate_seed(run_seed: int, index: int) -> int:
-    """The seed of evaluation ``index``: depends on the run seed and the index only."""
-    return int(np.random.SeedSequence([run_seed, index]).generate_state(1)[0])
+    """The seed of evaluation ``index``: depends on the run seed and the index only.
+
+    A 32-bit hash (BLAKE2b) of both, ten times cheaper than a ``SeedSequence`` per
+    candidate; an evaluator turns it into a generator with ``numpy.random.default_rng``,
+    which mixes it through a ``SeedSequence`` itself.
+    """
+    digest = hashlib.blake2b(b"%d:%d" % (run_seed, index), digest_size=4).digest()
+    return int.from_bytes(digest, "little")
 
 
 def loss_of(outcome: Outcome, penalty: float) -> float:

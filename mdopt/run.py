@@ -7,13 +7,15 @@ together, runs the loop, and always closes the executor and the tracker.
 
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import subprocess
 import sys
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -181,10 +183,10 @@ def run(config: Mapping[str, Any], run_dir: Path, launch_dir: Path | None = None
             if previous is not None:
                 tracker.catch_up(state.stats)
             executor.start(setup.make_evaluator)
-            started = time.perf_counter()
-            with one_native_thread():  # after every import, so every BLAS the head loaded is limited
+            with _steady_head():
+                started = time.perf_counter()
                 OptimisationLoop(space, executor, settings, observers).run(state, should_stop=interrupt.requested)
-            loop_seconds = time.perf_counter() - started
+                loop_seconds = time.perf_counter() - started
             checkpointer.save(state)
             status = "KILLED" if state.evaluations < settings.budget else "FINISHED"
     except KeyboardInterrupt:
@@ -208,6 +210,24 @@ def run(config: Mapping[str, Any], run_dir: Path, launch_dir: Path | None = None
         status=status,
         loop_seconds=loop_seconds,
     )
+
+
+@contextmanager
+def _steady_head() -> Iterator[None]:
+    """The head process during the loop, entered after every import and set-up.
+
+    One native thread (``mdopt/threads.py``), and the set-up's objects (modules, config,
+    plugins: a quarter of a million) frozen out of the garbage collector, which otherwise
+    scans them at every full collection: about 5 % of a fast loop, as Nevergrad's
+    parameters make many short-lived cycles.
+    """
+    gc.collect()
+    gc.freeze()
+    try:
+        with one_native_thread():
+            yield
+    finally:
+        gc.unfreeze()
 
 
 def _load_checkpoint(run_dir: Path, expected: dict[str, Any]) -> Checkpoint:

@@ -53,6 +53,10 @@ class Outcome:
         object.__setattr__(self, "objective", float(self.objective))
         object.__setattr__(self, "metrics", {str(k): float(v) for k, v in self.metrics.items()})
 
+    def timed(self, seconds: float) -> "Outcome":
+        """This outcome with its wall time (``dataclasses.replace`` costs several µs, once per evaluation)."""
+        return Outcome(self.objective, self.feasible, self.metrics, self.penalty, self.reason, self.failed, seconds)
+
     @classmethod
     def infeasible(
         cls, reason: str, *, penalty: float | None = None, metrics: Mapping[str, float] | None = None,

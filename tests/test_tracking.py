@@ -43,3 +43,29 @@ def test_runs_share_an_experiment_named_by_tracking_experiment(tmp_path, make_co
     client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
     experiment = client.get_experiment_by_name("study")
     assert {r.data.tags["seed"] for r in client.search_runs([experiment.experiment_id])} == {"0", "1"}
+
+
+def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(tmp_path, monkeypatch):
+    import math
+
+    from mdopt.loop import GenerationReport
+    from mdopt.stats import GenerationStats
+    from mdopt.tracking import mlflow_tracker
+    from mdopt.tracking.base import RunInfo
+
+    monkeypatch.setattr(mlflow_tracker, "OFFLOAD_SHARE", 0.0)  # any time spent on metrics is too much
+    monkeypatch.setattr(mlflow_tracker, "_FLUSH_SECONDS", 0.0)  # a batch after every generation
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    tracker = mlflow_tracker.MlflowTracker(uri, artifact_root=tmp_path / "mlruns")
+    tracker.start(RunInfo(experiment="offload", run_name="r", params={}, tags={}))
+    for generation in range(300):
+        stats = GenerationStats(generation, 8 * (generation + 1), 1.0 / (generation + 1), 2.0, 0.5, 1.0, 8, 0, 0,
+                                math.nan, 0.0)
+        tracker.on_generation(GenerationReport(stats, (), None, False), None)  # type: ignore[arg-type]
+        assert tracker.offloaded  # from the first batch on
+    tracker.finish("FINISHED")
+    client = MlflowClient(tracking_uri=uri)
+    best = client.get_metric_history(tracker.run_id, "best")
+    assert sorted(m.step for m in best) == list(range(300))
+    assert {m.step: m.value for m in best}[299] == 1.0 / 300
+    assert client.get_run(tracker.run_id).info.status == "FINISHED"

@@ -4,11 +4,15 @@ The default store is ``sqlite:///<launch dir>/mlflow.db``, so every run and ever
 started from one directory lands in one store that ``mlflow ui`` there shows. Metrics are
 buffered and sent in one ``log_batch`` call at most once a second (and at the end): the
 loop can run thousands of evaluations a second, and the history file already holds every
-row, so nothing is lost if the process dies between two flushes.
+row, so nothing is lost if the process dies between two flushes. Once writing them costs
+more than ``OFFLOAD_SHARE`` of the run's time (a fast evaluator with small generations),
+the batches go to a child process that writes them (:mod:`.metric_writer`), and the loop
+no longer waits for the store.
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -18,8 +22,10 @@ from ..errors import ConfigError
 from ..loop import GenerationReport, LoopState
 from ..stats import GenerationStats
 from .base import RunInfo, Tracker
+from .metric_writer import MetricWriter, Point
 
 _FLUSH_SECONDS = 1.0
+OFFLOAD_SHARE = 0.02  # of the run's time spent writing metrics, beyond which a child process writes them
 _BATCH = 100  # MLflow's limit of params per log_batch call
 _PARAM_VALUE_LIMIT = 6000
 
@@ -39,9 +45,12 @@ class MlflowTracker(Tracker):
         self.artifact_root = artifact_root
         self.location = uri
         self._client = MlflowClient(tracking_uri=uri)
-        self._pending: list[Any] = []
+        self._pending: list[Point] = []
         self._already: set[int] = set()
         self._last_flush = time.monotonic()
+        self._first_generation: float | None = None  # when the loop began, for the share of time metrics take
+        self._spent = 0.0  # seconds this process spent writing metrics
+        self._writer: MetricWriter | None = None
         self.run_id: str | None = None
         self.experiment_id: str | None = None
 
@@ -74,9 +83,14 @@ class MlflowTracker(Tracker):
             return found.experiment_id
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
+        if self._first_generation is None:
+            self._first_generation = time.monotonic()
         self._buffer(report.stats)
         if time.monotonic() - self._last_flush >= _FLUSH_SECONDS:
             self.flush()
+            looping = time.monotonic() - self._first_generation
+            if self._writer is None and self.run_id is not None and self._spent > OFFLOAD_SHARE * looping:
+                self._writer = MetricWriter(self.uri, self.run_id)
 
     def catch_up(self, stats: Sequence[GenerationStats]) -> None:
         # The store says which generations arrived before the interruption; results are
@@ -88,27 +102,41 @@ class MlflowTracker(Tracker):
             self._buffer(generation)
         self.flush()
 
-    def _buffer(self, stats: GenerationStats) -> None:
-        from mlflow.entities import Metric
+    @property
+    def offloaded(self) -> bool:
+        """Whether metrics now go to the writer process."""
+        return self._writer is not None
 
+    def _buffer(self, stats: GenerationStats) -> None:
         if stats.generation in self._already:
             return
         stamp = int(time.time() * 1000)
-        self._pending.extend(Metric(k, float(v), stamp, stats.generation) for k, v in stats.metrics().items())
+        self._pending.extend((k, float(v), stamp, stats.generation) for k, v in stats.metrics().items())
 
     def flush(self) -> None:
         if self.run_id is None or not self._pending:
             return
-        for start in range(0, len(self._pending), 1000):  # MLflow's limit of metrics per call
-            self._client.log_batch(self.run_id, metrics=self._pending[start : start + 1000])
-        self._pending.clear()
+        started = time.monotonic()
+        if self._writer is not None:
+            self._writer.send(self._pending)
+        else:
+            from mlflow.entities import Metric
+
+            metrics = [Metric(*point) for point in self._pending]
+            for start in range(0, len(metrics), 1000):  # MLflow's limit of metrics per call
+                self._client.log_batch(self.run_id, metrics=metrics[start : start + 1000])
+        self._pending = []
         self._last_flush = time.monotonic()
+        self._spent += self._last_flush - started
 
     def finish(self, status: str, artifacts: Sequence[Path] = ()) -> None:
         if self.run_id is None:
             return
         try:
             self.flush()
+            if self._writer is not None and not self._writer.close():
+                print("mdopt: some per-generation metrics may be missing from MLflow (see above)", file=sys.stderr)
+            self._writer = None
             for path in artifacts:
                 if path.exists():
                     self._client.log_artifact(self.run_id, str(path))
