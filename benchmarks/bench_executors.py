@@ -14,11 +14,8 @@
 Medians of ``--repeats`` runs, after one warm-up run of each kind that is not counted (it
 fills numba's and the OS's caches). The machine should be otherwise idle: check
 ``uptime`` first; each part ends saying how much CPU other processes took meanwhile.
-``--blas-threads 1`` sets ``OPENBLAS_NUM_THREADS`` before NumPy is
-imported, here (the head) and so in every worker: OpenBLAS's idle threads in the head
-(CMA's linear algebra) spin on the cores the workers need.
 
-    python benchmarks/bench_executors.py [--budget 960] [--repeats 3] [--overhead-budget 2400] [--blas-threads N]
+    python benchmarks/bench_executors.py [--budget 960] [--repeats 3] [--overhead-budget 2400]
 """
 
 from __future__ import annotations
@@ -171,12 +168,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--overhead-budget", type=int, default=2400, help="trivial evaluations per run")
     parser.add_argument("--skip", choices=("efficiency", "overhead"), help="leave one part out")
-    parser.add_argument("--blas-threads", type=int, help="OPENBLAS_NUM_THREADS for the head and the workers")
     args = parser.parse_args()
     os.environ[MARK] = uuid.uuid4().hex
-    if args.blas_threads:
-        os.environ["OPENBLAS_NUM_THREADS"] = str(args.blas_threads)  # mdopt, so NumPy, is imported after this
-    print(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset: one thread per CPU)')}")
     print(f"{os.cpu_count()} CPUs; load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     with tempfile.TemporaryDirectory() as tmp:
         if args.skip != "efficiency":

@@ -7,7 +7,6 @@ with executor=local and executor=ray, each with tracking off and on (the default
 minutes each on a two-core machine.
 
     python benchmarks/bench_headline.py [--budget 9600] [--repeats 3] [--executors local ray] [--tracking none mlflow]
-                                        [--blas-threads N]
 
 Wall time is the command's, from start to exit: imports, Ray's start and shutdown, MLflow,
 the outputs and the plot included. The baseline, measured in the same invocation, is the
@@ -30,8 +29,7 @@ launch directory, so the timed runs find an existing MLflow store as repeated us
 a short warm-up run (budget 240) per configuration is not counted. The last column, "others", is
 the largest share of one CPU that processes outside the run took during a timed run: the
 machine's busy time (/proc/stat) less the run's processes' (sampled from /proc/PID/stat)
-and this script's. Near 0 %, the machine was quiet and the numbers are sound. ``--blas-threads 1`` runs the commands
-with ``OPENBLAS_NUM_THREADS=1`` (see benchmarks/bench_executors.py).
+and this script's. Near 0 %, the machine was quiet and the numbers are sound.
 """
 
 from __future__ import annotations
@@ -171,11 +169,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--executors", nargs="+", default=["local", "ray"], choices=["local", "ray", "serial"])
     parser.add_argument("--tracking", nargs="+", default=["none", "mlflow"], choices=["none", "mlflow"])
-    parser.add_argument("--blas-threads", type=int, help="OPENBLAS_NUM_THREADS for the commands (and the baseline)")
     args = parser.parse_args()
-    if args.blas_threads:
-        os.environ["OPENBLAS_NUM_THREADS"] = str(args.blas_threads)  # before the baseline imports NumPy
-    print(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset: one thread per CPU)')}")
     print(f"{os.cpu_count()} CPUs; load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print("mdopt " + " ".join([*HEADLINE, f"budget={args.budget}"]) + f"; medians of {args.repeats}", flush=True)
     with tempfile.TemporaryDirectory() as tmp:

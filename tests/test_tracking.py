@@ -62,7 +62,7 @@ def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(t
         stats = GenerationStats(generation, 8 * (generation + 1), 1.0 / (generation + 1), 2.0, 0.5, 1.0, 8, 0, 0,
                                 math.nan, 0.0)
         tracker.on_generation(GenerationReport(stats, (), None, False), None)  # type: ignore[arg-type]
-        assert tracker.offloaded  # from the first batch on
+        assert tracker.offloaded == (generation >= 1)  # the first batch, which pays the set-up, is not judged
     tracker.finish("FINISHED")
     client = MlflowClient(tracking_uri=uri)
     best = client.get_metric_history(tracker.run_id, "best")

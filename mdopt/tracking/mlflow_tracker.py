@@ -25,7 +25,7 @@ from .base import RunInfo, Tracker
 from .metric_writer import MetricWriter, Point
 
 _FLUSH_SECONDS = 1.0
-OFFLOAD_SHARE = 0.02  # of the run's time spent writing metrics, beyond which a child process writes them
+OFFLOAD_SHARE = 0.05  # of the run's time spent writing metrics, beyond which a child process writes them
 _BATCH = 100  # MLflow's limit of params per log_batch call
 _PARAM_VALUE_LIMIT = 6000
 
@@ -48,8 +48,10 @@ class MlflowTracker(Tracker):
         self._pending: list[Point] = []
         self._already: set[int] = set()
         self._last_flush = time.monotonic()
-        self._first_generation: float | None = None  # when the loop began, for the share of time metrics take
-        self._spent = 0.0  # seconds this process spent writing metrics
+        # Seconds this process spent writing metrics since the first write (which also pays
+        # SQLAlchemy's one-off set-up, so it is not counted), to judge their share of the time.
+        self._spent = 0.0
+        self._counting_since: float | None = None
         self._writer: MetricWriter | None = None
         self.run_id: str | None = None
         self.experiment_id: str | None = None
@@ -83,14 +85,12 @@ class MlflowTracker(Tracker):
             return found.experiment_id
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
-        if self._first_generation is None:
-            self._first_generation = time.monotonic()
         self._buffer(report.stats)
         if time.monotonic() - self._last_flush >= _FLUSH_SECONDS:
             self.flush()
-            looping = time.monotonic() - self._first_generation
-            if self._writer is None and self.run_id is not None and self._spent > OFFLOAD_SHARE * looping:
-                self._writer = MetricWriter(self.uri, self.run_id)
+            since = self._counting_since
+            if self._writer is None and since is not None and self._spent > OFFLOAD_SHARE * (time.monotonic() - since):
+                self._writer = MetricWriter(self.uri, self.run_id)  # type: ignore[arg-type]  # set once flushed
 
     def catch_up(self, stats: Sequence[GenerationStats]) -> None:
         # The store says which generations arrived before the interruption; results are
@@ -127,7 +127,10 @@ class MlflowTracker(Tracker):
                 self._client.log_batch(self.run_id, metrics=metrics[start : start + 1000])
         self._pending = []
         self._last_flush = time.monotonic()
-        self._spent += self._last_flush - started
+        if self._counting_since is None:
+            self._counting_since = self._last_flush
+        else:
+            self._spent += self._last_flush - started
 
     def finish(self, status: str, artifacts: Sequence[Path] = ()) -> None:
         if self.run_id is None:
