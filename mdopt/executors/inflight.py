@@ -2,8 +2,8 @@
 
 Each submitted candidate gets a ticket, unique over the run, so an answer that arrives
 after its generation was abandoned (by an error) is recognised and dropped. Tickets wait
-in ``waiting`` until a worker takes them; outcomes land in ``done`` in whatever order the
-workers finish and leave in the order of submission.
+in ``waiting`` until a worker takes them; outcomes are kept in whatever order the workers
+finish and leave in the order of submission.
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ from ..system import Candidate, Outcome
 
 
 class InFlight:
+    """The tickets, retries and outcomes of the candidates submitted and not yet read back."""
+
     def __init__(self, max_retries: int) -> None:
         self.max_retries = max_retries
         self.pending: dict[int, Candidate] = {}
