@@ -1,7 +1,7 @@
 """A pool of local worker processes, each building its evaluator once.
 
 Batch size and process count are separate: a generation of 24 candidates runs on 2
-processes. Each worker holds up to ``_DEPTH`` candidates: the one it is evaluating and the
+processes. Each worker holds up to ``DEPTH`` candidates: the one it is evaluating and the
 next, already in its pipe, so it never idles for a round trip to the head between two
 evaluations (on a VM that round trip, with the caches gone cold, cost a sixth of each
 evaluation). The pool watches its workers: one that dies (killed, out of memory) has the
@@ -17,20 +17,17 @@ import multiprocessing
 import signal
 import time
 from collections import deque
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from ..errors import ConfigError, EvaluationError
 from ..evaluation import evaluate_safely
-from ..system import Candidate, EvaluatorFactory, Outcome
+from ..system import EvaluatorFactory, Outcome
 from ..threads import one_native_thread
-from .base import Executor
-from .inflight import InFlight
+from .inflight import DEPTH, PooledExecutor
 
 _START_TIMEOUT = 300.0  # seconds a new worker may take to import and build its evaluator
-_DEPTH = 2  # candidates a worker holds at once: the one it evaluates, and the next
 
 
 def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> None:
@@ -63,11 +60,12 @@ class _Worker:
     tickets: deque[int] = field(default_factory=deque)
     #: When the worker started on ``tickets[0]``.
     started_at: float = 0.0
-    born: float = field(default_factory=time.monotonic)
 
 
-class LocalExecutor(Executor):
+class LocalExecutor(PooledExecutor):
     """Evaluations on ``processes`` local worker processes."""
+
+    label = "local"
 
     def __init__(
         self, processes: int, *, eval_timeout: float | None = None, max_retries: int = 2,
@@ -78,12 +76,12 @@ class LocalExecutor(Executor):
         methods = multiprocessing.get_all_start_methods()
         if start_method not in methods:
             raise ConfigError(f"unknown executor.start_method {start_method!r}; choose one of: {', '.join(methods)}")
+        super().__init__(max_retries)
         self.parallelism = processes
         self._eval_timeout = eval_timeout
         self._context = multiprocessing.get_context(start_method)
         self._workers: list[_Worker] = []
         self._make_evaluator: EvaluatorFactory | None = None
-        self._flight = InFlight(max_retries)
         #: How many workers died or were killed and replaced, over the executor's life.
         self.replaced = 0
 
@@ -147,24 +145,13 @@ class LocalExecutor(Executor):
 
     # -- evaluation -------------------------------------------------------------------------
 
-    def submit(self, candidate: Candidate) -> None:
-        if not self._workers:
-            raise EvaluationError("the local executor was not started")
-        self._flight.add(candidate)
-        self._collect(block=False)  # free the workers that have finished meanwhile
-        self._dispatch()
-
-    def results(self) -> Iterator[Outcome]:
-        return self._flight.outcomes(self._progress)
-
-    def _progress(self) -> None:
-        self._dispatch()
-        self._collect(block=True)
+    def _started(self) -> bool:
+        return bool(self._workers)
 
     def _dispatch(self) -> None:
         # One candidate to every free worker first, then a second to each to queue behind it.
         flight = self._flight
-        for depth in range(_DEPTH):
+        for depth in range(DEPTH):
             for worker in self._workers:
                 if not flight.waiting:
                     return

@@ -7,7 +7,7 @@ which is then left running. A Ray call costs about a millisecond, so a call carr
 several candidates (fewer as the generation drains), and each actor holds two calls, the
 one it runs and the next (Ray runs an actor's calls in order). Like the local pool, an
 actor that dies has its candidates retried on a replacement (one per call from then on,
-so only the one that kills its worker uses up its retries), and one that runs past
+so the one that kills its worker is found; the others lose one attempt at most), and one that runs past
 ``eval_timeout`` is killed and its candidate recorded as failed. A replacement is sent
 work only once it has built its evaluator, so its start-up never counts against
 ``eval_timeout``. Outcomes come back in the candidates' order.
@@ -18,16 +18,13 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
-from collections.abc import Iterator
 from typing import Any
 
 from ..errors import ConfigError, EvaluationError
 from ..system import Candidate, EvaluatorFactory, Outcome
-from .base import Executor
-from .inflight import InFlight
+from .inflight import DEPTH, PooledExecutor
 
 _START_TIMEOUT = 300.0
-_DEPTH = 2  # calls an actor holds at once: the one it runs, and the next, so it never waits for the driver
 _MAX_CHUNK = 8  # candidates in one call, at most
 
 
@@ -56,8 +53,10 @@ class _Worker:
         return [evaluate_safely(self._evaluator, candidate) for candidate in candidates]
 
 
-class RayExecutor(Executor):
+class RayExecutor(PooledExecutor):
     """Evaluations on one Ray actor per CPU of the Ray instance, at most ``max_actors``."""
+
+    label = "Ray"
 
     def __init__(
         self, max_actors: int, *, address: str | None = None, num_cpus: int | None = None,
@@ -65,6 +64,7 @@ class RayExecutor(Executor):
     ) -> None:
         if max_actors < 1:
             raise ConfigError(f"the Ray executor needs at least one actor, got {max_actors}")
+        super().__init__(max_retries)
         self._max_actors = max_actors
         self.parallelism = max_actors
         self._address = address
@@ -72,7 +72,6 @@ class RayExecutor(Executor):
         self._eval_timeout = eval_timeout
         self._actors: list[Any] = []
         self._starting: dict[int, Any] = {}  # position of a replacement -> its readiness ref
-        self._flight = InFlight(max_retries)
         # Each actor's queue holds (ref, tickets) of the calls sent to it, in the order it runs them.
         self._queues: list[deque[tuple[Any, tuple[int, ...]]]] = []
         self._alone: set[int] = set()  # tickets that were in a call whose actor died: sent one per call
@@ -137,25 +136,13 @@ class RayExecutor(Executor):
             ray.shutdown()
             self._started_ray = False
 
-    def submit(self, candidate: Candidate) -> None:
-        if not self._actors:
-            raise EvaluationError("the Ray executor was not started")
-        self._flight.add(candidate)
-        self._collect(block=False)  # free the actors that have finished meanwhile
-        self._dispatch()
-
-    def results(self) -> Iterator[Outcome]:
-        yield from self._flight.outcomes(self._progress)
-        self._alone.clear()
-
-    def _progress(self) -> None:
-        self._dispatch()
-        self._collect(block=True)
+    def _started(self) -> bool:
+        return bool(self._actors)
 
     def _dispatch(self) -> None:
         # One call to every free actor first, then a second to queue behind it (an actor runs
         # its calls in order); replacements still building their evaluator get none yet.
-        for depth in range(_DEPTH):
+        for depth in range(DEPTH):
             for position, queue in enumerate(self._queues):
                 if not self._flight.waiting:
                     return
@@ -172,13 +159,13 @@ class RayExecutor(Executor):
         Guided self-scheduling: a share of what is waiting, smaller as the generation drains,
         so the actors finish together. One at a time under ``eval_timeout`` (which times a
         single evaluation), and for candidates that were in a call whose actor died (so the
-        one that kills its worker is found, and only its retries count).
+        one that kills its worker is found).
         """
         waiting = self._flight.waiting
         first = waiting.popleft()
         if self._eval_timeout is not None or first in self._alone:
             return (first,)
-        size = min(_MAX_CHUNK, -(-(len(waiting) + 1) // (_DEPTH * len(self._queues))))
+        size = min(_MAX_CHUNK, -(-(len(waiting) + 1) // (DEPTH * len(self._queues))))
         tickets = [first]
         while len(tickets) < size and waiting and waiting[0] not in self._alone:
             tickets.append(waiting.popleft())
