@@ -22,11 +22,15 @@ BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
 STAMP = VENV / ".mdopt-installed"
 SOURCES = ["pyproject.toml", "plugins/uav_stub/pyproject.toml", "plugins/racecar/pyproject.toml"]
 PACKAGES = ["-e", ".[test]", "-e", "plugins/uav_stub", "-e", "plugins/racecar"]
+# TUM's trajectory-planning-helpers, the reference for the minimum-curvature test; it pins
+# quadprog 0.1.7, which does not build on Python 3.11, so it goes in without its
+# dependencies (numpy, scipy, matplotlib and quadprog come with the test extra).
+NO_DEPS = ["trajectory-planning-helpers==0.79"]
 MAIN_JOB = ["system=racecar", "optimizer=cma", "track=monza", "budget=480"]
 
 
 def _fingerprint() -> str:
-    digest = hashlib.sha256(sys.version.encode())
+    digest = hashlib.sha256(sys.version.encode() + repr(NO_DEPS).encode())
     for name in SOURCES:
         digest.update((ROOT / name).read_bytes())
     return digest.hexdigest()
@@ -45,6 +49,7 @@ def setup() -> None:
     subprocess.run([*pip, "--quiet", "--upgrade", "pip"], check=True, cwd=ROOT)
     print("installing mdopt and its plugins (the first time takes a few minutes)", flush=True)
     subprocess.run([*pip, "--quiet", *PACKAGES], check=True, cwd=ROOT)
+    subprocess.run([*pip, "--quiet", "--no-deps", *NO_DEPS], check=True, cwd=ROOT)
     STAMP.write_text(fingerprint)
 
 

@@ -47,33 +47,39 @@ def write_trajectory(result: RolloutResult, path: Path) -> Path:
     return path
 
 
-def draw(line: RaceLine, result: RolloutResult, path: Path, title: str) -> Path:
+def track_figure(track: Any) -> tuple[Any, Any]:
+    """A figure with the track's edges and its dashed centerline, to draw a line on."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.collections import LineCollection
 
-    track = line.track
-    right, left = track.boundaries()
     figure, axes = plt.subplots(figsize=(9, 7), dpi=120)
-    for edge in (right, left):
+    for edge in track.boundaries():
         closed = np.vstack([edge, edge[:1]])
         axes.plot(closed[:, 0], closed[:, 1], color="black", lw=1.0)
     axes.plot(np.append(track.cx, track.cx[0]), np.append(track.cy, track.cy[0]), color="0.6", lw=0.7, ls="--",
               label="centerline")
-    axes.plot(np.append(line.px, line.px[0]), np.append(line.py, line.py[0]), color="tab:blue", lw=0.8,
-              label="race line")
-    axes.scatter(line.control_points[:, 0], line.control_points[:, 1], s=6, color="tab:orange", zorder=3,
-                 label="control points")
-    trajectory = result.trajectory
-    if trajectory is not None and len(trajectory.t) > 1:
-        points = np.column_stack([trajectory.x, trajectory.y])
-        segments = np.stack([points[:-1], points[1:]], axis=1)
-        speeds = LineCollection(segments, cmap="viridis", linewidths=2.0, zorder=4)
-        speeds.set_array(trajectory.v[:-1])
-        axes.add_collection(speeds)
-        figure.colorbar(speeds, ax=axes, label="speed [m/s]", shrink=0.8)
+    return figure, axes
+
+
+def speed_path(figure: Any, axes: Any, x: np.ndarray, y: np.ndarray, v: np.ndarray, bar_label: str,
+               **style: Any) -> None:
+    """The path through (x, y) coloured by the speed v of each segment's start, with a colour bar."""
+    from matplotlib.collections import LineCollection
+
+    points = np.column_stack([x, y])
+    segments = np.stack([points[:-1], points[1:]], axis=1)
+    speeds = LineCollection(segments, cmap="viridis", zorder=4, **style)
+    speeds.set_array(v[: len(segments)])
+    axes.add_collection(speeds)
+    figure.colorbar(speeds, ax=axes, label=bar_label, shrink=0.8)
+
+
+def save_figure(figure: Any, axes: Any, path: Path, title: str) -> Path:
+    """Equal axes in metres, the title and legend; written to ``path`` and closed."""
+    import matplotlib.pyplot as plt
+
     axes.set_aspect("equal")
     axes.set_xlabel("x [m]")
     axes.set_ylabel("y [m]")
@@ -83,6 +89,18 @@ def draw(line: RaceLine, result: RolloutResult, path: Path, title: str) -> Path:
     figure.savefig(path)
     plt.close(figure)
     return path
+
+
+def draw(line: RaceLine, result: RolloutResult, path: Path, title: str) -> Path:
+    figure, axes = track_figure(line.track)
+    axes.plot(np.append(line.px, line.px[0]), np.append(line.py, line.py[0]), color="tab:blue", lw=0.8,
+              label="race line")
+    axes.scatter(line.control_points[:, 0], line.control_points[:, 1], s=6, color="tab:orange", zorder=3,
+                 label="control points")
+    trajectory = result.trajectory
+    if trajectory is not None and len(trajectory.t) > 1:
+        speed_path(figure, axes, trajectory.x, trajectory.y, trajectory.v, "speed [m/s]", linewidths=2.0)
+    return save_figure(figure, axes, path, title)
 
 
 def describe(result: RolloutResult) -> str:

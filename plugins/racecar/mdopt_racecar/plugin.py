@@ -1,4 +1,4 @@
-"""The race car's registration with mdopt: the system and its replay command."""
+"""The race car's registration with mdopt: the system and its replay and minimum-curvature commands."""
 
 from __future__ import annotations
 
@@ -28,6 +28,12 @@ RACECAR = System(
 )
 
 
+def _mincurv(argv: list[str]) -> int:
+    from .mincurv_command import main
+
+    return main(argv)
+
+
 @hookimpl
 def register_systems(register: Any) -> None:
     register(RACECAR)
@@ -37,3 +43,5 @@ def register_systems(register: Any) -> None:
 def register_commands(register: Any) -> None:
     register(Command("racecar-replay", "simulate a racecar run's best candidate again; write its trajectory and picture",
                      _replay))
+    register(Command("racecar-mincurv", "the minimum-curvature race line on a track, its lap time and LQR laps",
+                     _mincurv))

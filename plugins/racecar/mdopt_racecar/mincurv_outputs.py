@@ -1,0 +1,115 @@
+"""What ``mdopt racecar-mincurv`` reads and writes: a run's LQR gains, the TUM raceline CSV,
+the comparison table and the picture.
+
+``mincurv.csv`` is in the TUM raceline format of global_racetrajectory_optimization
+(``# s_m; x_m; y_m; psi_rad; kappa_radpm; vx_mps; ax_mps2``, semicolon-separated), where
+``psi_rad`` is TUM's heading: zero pointing north (+y), counterclockwise positive, so
+mdopt's heading (zero along +x) less pi/2.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from mdopt import ConfigError
+
+from .picture import save_figure, speed_path, track_figure
+from .raceline import RaceLine
+from .track_geometry import wrap_angle
+
+CSV = "mincurv.csv"
+YAML = "mincurv.yaml"
+PICTURE = "mincurv.png"
+TUM_HEADER = "s_m; x_m; y_m; psi_rad; kappa_radpm; vx_mps; ax_mps2"
+GAINS = ("q1", "q2", "q3", "q4", "r")
+#: The paper's table on Spielberg, seconds for two laps (Zheng et al.).
+PAPER_SPIELBERG = {"theoretical": 67.80, "lqr_default": 73.64, "lqr_tuned": 69.34, "joint_optimum": 62.93}
+
+
+@dataclass(frozen=True)
+class RunGains:
+    """The LQR gains of a run's best candidate, and that candidate's own time if it was a CMA + LQR run."""
+
+    gains: dict[str, float]
+    source: str
+    joint_optimum: float | None
+
+
+def _find(document: Any, names: tuple[str, ...]) -> dict[str, float]:
+    """The first mapping, searched depth first, that holds every one of ``names``."""
+    if isinstance(document, Mapping):
+        if all(name in document for name in names):
+            return {name: float(document[name]) for name in names}
+        for value in document.values():
+            found = _find(value, names)
+            if found:
+                return found
+    return {}
+
+
+def read_run_gains(run: Path) -> RunGains:
+    """The LQR gains in ``run``'s best.yaml (or ``run`` itself if it is a file)."""
+    best_path = run / "best.yaml" if run.is_dir() else run
+    if not best_path.is_file():
+        raise ConfigError(f"--gains-from: {best_path} does not exist; give a run directory with a best.yaml")
+    try:
+        best = yaml.safe_load(best_path.read_text()) or {}
+        gains = _find(best.get("params", best), GAINS) if isinstance(best, Mapping) else {}
+    except (yaml.YAMLError, TypeError, ValueError) as error:
+        raise ConfigError(f"--gains-from: cannot read {best_path}: {str(error).splitlines()[0]}") from None
+    if not gains:
+        raise ConfigError(f"--gains-from: {best_path} holds no LQR gains ({', '.join(GAINS)}); "
+                          "give a run made with controller=lqr")
+    config_path = best_path.parent / "config.yaml"
+    config = yaml.safe_load(config_path.read_text()) if config_path.is_file() else {}
+    optimizer = str(((config or {}).get("optimizer") or {}).get("name", ""))
+    objective = best.get("objective")
+    joint = float(objective) if optimizer.upper().startswith("CMA") and objective is not None else None
+    return RunGains(gains, str(best_path.parent), joint)
+
+
+def lap_time(line: RaceLine) -> float:
+    """Seconds for one flying lap at the line's speeds (each segment at the mean of its ends)."""
+    v = line.pv
+    return float(np.sum(2.0 * line.spacing / (v + np.roll(v, -1))))
+
+
+def write_tum_csv(line: RaceLine, path: Path) -> Path:
+    """The line in TUM's raceline format: one row per point, the lap not closed."""
+    v = line.pv
+    ax = (np.roll(v, -1) ** 2 - v**2) / (2.0 * line.spacing)
+    psi = wrap_angle(line.ppsi - 0.5 * math.pi)
+    table = np.column_stack((line.ps, line.px, line.py, psi, line.pkappa, v, ax))
+    np.savetxt(path, table, delimiter="; ", fmt="%.7f", header=TUM_HEADER, comments="# ")
+    return path
+
+
+def table_rows(times: Mapping[str, float | str | None], labels: Mapping[str, str]) -> list[str]:
+    """The comparison table as text lines, the paper's figure beside each row."""
+    lines = [f"{'':31} {'mdopt':>30} {'paper':>7}"]
+    for key, label in labels.items():
+        value = times.get(key)
+        shown = f"{value:.2f}" if isinstance(value, float) else str(value if value is not None else "-")
+        lines.append(f"{label:31} {shown:>30} {PAPER_SPIELBERG[key]:>7.2f}")
+    lines.append("(paper: Spielberg, seconds for two laps)")
+    return lines
+
+
+def write_yaml(document: dict[str, Any], path: Path) -> Path:
+    path.write_text(yaml.safe_dump(document, sort_keys=False))
+    return path
+
+
+def draw(line: RaceLine, path: Path, title: str) -> Path:
+    """Track edges, centerline, and the line coloured by its speed profile."""
+    figure, axes = track_figure(line.track)
+    x, y, v = (np.append(a, a[0]) for a in (line.px, line.py, line.pv))
+    speed_path(figure, axes, x, y, v, "speed profile [m/s]", linewidths=2.2, label="minimum-curvature line")
+    return save_figure(figure, axes, path, title)
