@@ -16,7 +16,7 @@ from dataclasses import asdict, replace
 from datetime import datetime
 from importlib.metadata import version
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -102,8 +102,14 @@ def _progress(iteration: int, step: QPStep, shift: float) -> None:
           f"{step.curvature_error:.4f} 1/m, solver {step.seconds:.2f} s", flush=True)
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        # One line, as every mdopt error, instead of argparse's usage block.
+        self.exit(2, f"{PROG}: error: {message} (see {PROG} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    parser = _Parser(prog=PROG, description=__doc__.splitlines()[0])
     parser.add_argument("overrides", nargs="*", help="config overrides as for a run, e.g. track=monza system.laps=1")
     parser.add_argument("--out", type=Path, default=None, help="output directory (default outputs/mincurv/TRACK/TIME)")
     parser.add_argument("--gains-from", type=Path, default=None, metavar="RUN_DIR",

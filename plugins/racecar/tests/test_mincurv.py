@@ -118,6 +118,8 @@ def test_gains_are_read_robustly_and_a_run_without_them_is_one_error(tmp_path):
     (["track=spielberg", "--margin", "1.2"], "cannot be solved: the track is 2.20 m wide"),
     (["track=spielberg", "--gains-from", "nowhere"], "--gains-from: nowhere does not exist"),
     (["controller=stanley"], "always uses system=racecar and controller=lqr"),
+    (["--margin", "wide"], "argument --margin: invalid float value: 'wide'"),
+    (["--step", "-1"], "mincurv step must be a positive finite number, got -1.0"),
 ])
 def test_bad_inputs_get_one_line_and_exit_2(tmp_path, args, message):
     done = mdopt(tmp_path, "racecar-mincurv", *args, "--out", str(tmp_path / "out"))
