@@ -15,6 +15,7 @@ import numpy as np
 
 from .raceline import RaceLine
 from .rollout import RolloutResult
+from .track import Track
 
 TRAJECTORY = "trajectory.csv"
 PICTURE = "race.png"
@@ -47,7 +48,7 @@ def write_trajectory(result: RolloutResult, path: Path) -> Path:
     return path
 
 
-def track_figure(track: Any) -> tuple[Any, Any]:
+def track_figure(track: Track) -> tuple[Any, Any]:
     """A figure with the track's edges and its dashed centerline, to draw a line on."""
     import matplotlib
 

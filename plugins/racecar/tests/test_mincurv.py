@@ -142,8 +142,8 @@ def test_the_command_writes_line_times_table_and_picture_with_a_runs_gains(tmp_p
     times = report["times_s"]
     assert 20.0 < times["theoretical"] < 40.0 and report["laps"] == 1
     assert isinstance(times["lqr_default"], float) and times["lqr_default"] > times["theoretical"]
-    assert "lqr_tuned" in times and times["joint_optimum"] == yaml.safe_load((tmp_path / "run" / "best.yaml").read_text())[
-        "objective"]
+    best = yaml.safe_load((tmp_path / "run" / "best.yaml").read_text())
+    assert "lqr_tuned" in times and times["joint_optimum"] == best["objective"]
     assert report["solver"].startswith("clarabel") and report["converged"]
     assert report["summed_squared_curvature"]["mincurv"] < report["summed_squared_curvature"]["centerline"]
     assert any("joint optimum" in row for row in report["table"])
