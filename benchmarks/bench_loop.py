@@ -22,7 +22,7 @@ import nevergrad as ng
 import numpy as np
 
 from mdopt import hookimpl
-from mdopt.nevergrad_backend import PAPER_SIX
+from mdopt.optimizers.nevergrad_backend import PAPER_SIX
 from mdopt.registry import register_plugin
 from mdopt.run import run
 from mdopt.testing import quadratic_system

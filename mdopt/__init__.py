@@ -2,6 +2,9 @@
 
 Tune a system's physical, decision-making and control parameters jointly with Nevergrad's
 optimisers, evaluating candidates in parallel workers that each hold their own simulator.
+
+The names below are the whole public API: a plugin imports nothing else from mdopt (its
+tests may use :mod:`mdopt.testing` too). Every other module is internal.
 """
 
 __version__ = "0.1.0"
@@ -16,34 +19,53 @@ from .errors import (
     SpaceError,
     UnknownNameError,
 )
+from .executors.base import Executor
+from .executors.inflight import PooledExecutor
 from .hookspecs import hookimpl
+from .loop import GenerationReport
+from .optimizers.base import Optimizer, OptimizerSpec
 from .parameters import Choice, Float, FloatVector, Integer, Parameter, Subspace
+from .records import Command, ExecutorKind, OptimizerBackend, TrackerKind
+from .registry import register_plugin
 from .space import Params, SearchSpace
 from .system import BestResult, Candidate, Evaluator, EvaluatorFactory, Outcome, System, SystemSetup
+from .tracking.base import RunInfo, Tracker
 
 __all__ = [
     "BestResult",
     "Candidate",
     "Choice",
+    "Command",
     "ConfigError",
     "EvaluationError",
     "Evaluator",
     "EvaluatorFactory",
+    "Executor",
+    "ExecutorKind",
     "Float",
     "FloatVector",
+    "GenerationReport",
     "Integer",
     "MdoptError",
+    "Optimizer",
+    "OptimizerBackend",
     "OptimizerError",
+    "OptimizerSpec",
     "Outcome",
     "Parameter",
     "Params",
     "PluginError",
+    "PooledExecutor",
     "ResumeError",
+    "RunInfo",
     "SearchSpace",
     "SpaceError",
     "Subspace",
     "System",
     "SystemSetup",
+    "Tracker",
+    "TrackerKind",
     "UnknownNameError",
     "hookimpl",
+    "register_plugin",
 ]

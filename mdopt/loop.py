@@ -19,7 +19,7 @@ import numpy as np
 
 from .errors import ConfigError, EvaluationError
 from .executors.base import Executor
-from .optimizer import Optimizer
+from .optimizers.base import Optimizer
 from .space import SearchSpace
 from .stats import GenerationStats, summarise
 from .system import Candidate, Outcome

@@ -12,8 +12,6 @@ from __future__ import annotations
 import functools
 import os
 import sys
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
@@ -21,48 +19,12 @@ import pluggy
 
 from . import hookspecs
 from .errors import PluginError, UnknownNameError
+from .records import Command, ExecutorKind, OptimizerBackend, TrackerKind
 from .system import System
 
 ENTRY_POINT_GROUP = "mdopt"
 
 T = TypeVar("T")
-
-
-@dataclass(frozen=True)
-class OptimizerBackend:
-    """A family of optimisers: ``build(spec, space, budget, num_workers, seed)`` makes one."""
-
-    name: str
-    summary: str
-    build: Callable[..., Any]
-    names: Callable[[], Iterable[str]]
-
-
-@dataclass(frozen=True)
-class ExecutorKind:
-    """A way to run evaluations: ``build(settings: Mapping, num_workers: int)`` makes an executor."""
-
-    name: str
-    summary: str
-    build: Callable[..., Any]
-
-
-@dataclass(frozen=True)
-class TrackerKind:
-    """An experiment tracker: ``build(settings: Mapping, launch_dir: Path)`` makes one."""
-
-    name: str
-    summary: str
-    build: Callable[..., Any]
-
-
-@dataclass(frozen=True)
-class Command:
-    """An ``mdopt <name> ...`` subcommand: ``main(argv) -> exit code``."""
-
-    name: str
-    summary: str
-    main: Callable[[list[str]], int]
 
 
 class _Table(Generic[T]):
@@ -100,31 +62,36 @@ class Registry:
         self._trackers: _Table[TrackerKind] = _Table("tracker")
         self._commands: _Table[Command] = _Table("command")
         for table, hook, kind in (
-            (self._systems, manager.hook.register_systems, System),
-            (self._optimizers, manager.hook.register_optimizers, OptimizerBackend),
-            (self._executors, manager.hook.register_executors, ExecutorKind),
-            (self._trackers, manager.hook.register_trackers, TrackerKind),
-            (self._commands, manager.hook.register_commands, Command),
+            (self._systems, "register_systems", System),
+            (self._optimizers, "register_optimizers", OptimizerBackend),
+            (self._executors, "register_executors", ExecutorKind),
+            (self._trackers, "register_trackers", TrackerKind),
+            (self._commands, "register_commands", Command),
         ):
             self._collect(table, hook, kind)
 
-    def _collect(self, table: _Table[Any], hook: Any, kind: type) -> None:
-        for impl in hook.get_hookimpls():
-            owner = self.manager.get_name(impl.plugin) or repr(impl.plugin)
+    def _collect(self, table: _Table[Any], name: str, kind: type) -> None:
+        # Through pluggy's hook caller (so tracing and wrappers apply), one registering plugin
+        # at a time, so that every registration has a known owner.
+        impls = getattr(self.manager.hook, name).get_hookimpls()
+        plugins = [impl.plugin for impl in impls if not (impl.wrapper or impl.hookwrapper)]
+        for plugin in plugins:
+            owner = self.manager.get_name(plugin) or repr(plugin)
+            caller = self.manager.subset_hook_caller(name, [p for p in plugins if p is not plugin])
 
             def register(item: Any, _owner: str = owner) -> None:
                 if not isinstance(item, kind):
                     raise PluginError(
-                        f"plugin {_owner!r}: {hook.name} expects {kind.__name__} objects, got {type(item).__name__}"
+                        f"plugin {_owner!r}: {name} expects {kind.__name__} objects, got {type(item).__name__}"
                     )
                 table.add(item, _owner)
 
             try:
-                impl.function(**{arg: register for arg in impl.argnames})
+                caller(register=register)
             except PluginError:
                 raise
             except Exception as error:  # a plugin's own bug: say whose
-                raise PluginError(f"plugin {owner!r} failed in {hook.name}: {type(error).__name__}: {error}") from error
+                raise PluginError(f"plugin {owner!r} failed in {name}: {type(error).__name__}: {error}") from error
 
     def system(self, name: str) -> System:
         return self._systems.get(name)
@@ -144,10 +111,6 @@ class Registry:
     @property
     def systems(self) -> dict[str, System]:
         return dict(self._systems.items)
-
-    @property
-    def optimizer_backends(self) -> dict[str, OptimizerBackend]:
-        return dict(self._optimizers.items)
 
     @property
     def executors(self) -> dict[str, ExecutorKind]:
@@ -172,9 +135,14 @@ def _make_manager() -> pluggy.PluginManager:
     from . import builtins
 
     manager.register(builtins, name="mdopt.builtins")
+    installed = entry_points(group=ENTRY_POINT_GROUP)
     wanted = os.environ.get("MDOPT_PLUGINS")
     allowed = None if wanted is None else {n.strip() for n in wanted.split(",") if n.strip()}
-    for entry in entry_points(group=ENTRY_POINT_GROUP):
+    unknown = sorted((allowed or set()) - set(installed.names))
+    if unknown:
+        listed = ", ".join(sorted(installed.names)) or "(none installed)"
+        raise PluginError(f"unknown plugin {unknown[0]!r} in MDOPT_PLUGINS; installed plugins: {listed}")
+    for entry in installed:
         if allowed is not None and entry.name not in allowed:
             continue
         if manager.has_plugin(entry.name):

@@ -26,7 +26,7 @@ from .checkpoint import Checkpoint, Checkpointer, differences, fingerprint
 from .checkpoint import load as load_checkpoint
 from .errors import ConfigError, ResumeError
 from .loop import Evaluation, LoopSettings, LoopState, OptimisationLoop
-from .optimizer import OptimizerSpec
+from .optimizers.base import OptimizerSpec
 from .outputs import BEST, HISTORY, BestWriter, HistoryWriter, atomic_write, best_document
 from .progress import Progress
 from .registry import registry

@@ -1,7 +1,8 @@
 """The search space: an ordered, named collection of parameters, grouped into subspaces.
 
 Optimisers search the unit box of the free parameters (frozen ones stay at their initial
-values): one flat vector, which keeps Nevergrad's per-candidate overhead small. ``decode``
+values): one flat vector, which keeps an optimiser's per-candidate overhead small. The space
+knows no optimiser library; each backend translates it (:mod:`mdopt.optimizers`). ``decode``
 turns a proposed vector into :class:`Params`, the typed object an evaluator receives.
 """
 
@@ -136,14 +137,6 @@ class SearchSpace:
         return narrowed
 
     # -- encoding -------------------------------------------------------------------------
-
-    def parametrization(self, seed: int) -> Any:
-        """A seeded Nevergrad ``Array`` over the unit box of the free parameters, at their initial values."""
-        import nevergrad as ng
-
-        parametrization = ng.p.Array(init=self.unit(self.initial()), lower=0.0, upper=1.0)
-        parametrization.random_state = np.random.RandomState(seed)
-        return parametrization
 
     def decode(self, unit: Any) -> Params:
         """Params from a point of the free parameters' unit box; frozen ones at their initial values."""

@@ -20,7 +20,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from .loop import candidate_seed
-from .space import Params
+from .optimizers.nevergrad_backend import parametrization as nevergrad_parametrization
+from .space import Params, SearchSpace
 from .system import Candidate, Outcome, System, SystemSetup
 
 
@@ -41,12 +42,14 @@ def _same(a: Outcome, b: Outcome) -> bool:
     )
 
 
+def sample_params(space: SearchSpace, count: int, seed: int) -> list[Params]:
+    """``count`` points drawn uniformly from the space's free parameters, the same for the same seed."""
+    sampler = nevergrad_parametrization(space, seed)
+    return [space.decode(sampler.sample().value) for _ in range(count)]
+
+
 def _candidates(setup: SystemSetup, count: int, seed: int) -> list[Candidate]:
-    space = setup.space
-    params: list[Params] = [space.initial()]
-    parametrization = space.parametrization(seed)
-    while len(params) < count:
-        params.append(space.decode(parametrization.sample().value))
+    params = [setup.space.initial(), *sample_params(setup.space, count - 1, seed)]
     return [Candidate(index=i, generation=0, params=p, seed=candidate_seed(seed, i)) for i, p in enumerate(params)]
 
 
@@ -168,7 +171,6 @@ def _numbers(value: Any) -> list[float]:
 
 def quadratic_system(name: str = "quadratic", evaluator: QuadraticEvaluator | None = None) -> System:
     """A :class:`System` over ``config['system']['params']`` with a :class:`QuadraticEvaluator`."""
-    from .space import SearchSpace
 
     def setup(config: Mapping[str, Any]) -> SystemSetup:
         return SystemSetup(

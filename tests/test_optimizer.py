@@ -7,8 +7,8 @@ import math
 import pytest
 
 from mdopt import ConfigError, Float, SearchSpace
-from mdopt.nevergrad_backend import NevergradOptimizer
-from mdopt.optimizer import OptimizerSpec
+from mdopt.optimizers.base import OptimizerSpec
+from mdopt.optimizers.nevergrad_backend import NevergradOptimizer, parametrization
 
 SPACE = SearchSpace([Float(f"x{i}", "control", -1.0, 1.0) for i in range(4)])
 PAPER_SIX = ["CMA", "TwoPointsDE", "NoisyDE", "PSO", "OnePlusOne", "RandomSearch"]
@@ -79,11 +79,11 @@ def test_cma_speed_up_changes_no_number_through_restarts_and_pickling():
     import nevergrad as ng
     import numpy as np
 
-    from mdopt.nevergrad_cma import CachedCMA
+    from mdopt.optimizers.nevergrad_cma import CachedCMA
 
     space = SearchSpace([Float(f"x{i}", "control", -1.0, 1.0) for i in range(2)])
     ours = NevergradOptimizer(OptimizerSpec("nevergrad", "CMA"), space, 1600, 4, 0)
-    plain = ng.optimizers.registry["CMA"](parametrization=space.parametrization(0), budget=1600, num_workers=4)
+    plain = ng.optimizers.registry["CMA"](parametrization=parametrization(space, 0), budget=1600, num_workers=4)
     strategies = set()
     for generation in range(400):
         if generation == 200:

@@ -23,7 +23,7 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from mdopt import EvaluationError
-from mdopt.builtins import available_cpus
+from mdopt.executors.settings import available_cpus
 from mdopt.run import run
 from support import MARK, marked, rows_in, run_dir
 from support import history_without_times as history

@@ -17,6 +17,7 @@ import multiprocessing
 import signal
 import time
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
@@ -26,6 +27,7 @@ from ..evaluation import evaluate_safely
 from ..system import EvaluatorFactory, Outcome
 from ..threads import one_native_thread
 from .inflight import DEPTH, PooledExecutor
+from .settings import available_cpus, positive
 
 _START_TIMEOUT = 300.0  # seconds a new worker may take to import and build its evaluator
 
@@ -215,3 +217,14 @@ class LocalExecutor(PooledExecutor):
         now = time.monotonic()
         remaining = [self._eval_timeout - (now - w.started_at) for w in watched if w.tickets]
         return max(0.0, min(remaining)) + 0.01 if remaining else None
+
+
+def build(settings: Mapping[str, Any], num_workers: int) -> LocalExecutor:
+    """``executor=local``: ``processes`` (default: the CPUs available, at most ``num_workers``),
+    ``eval_timeout`` in seconds, ``start_method``."""
+    processes = positive(settings, "processes", integer=True)
+    return LocalExecutor(
+        min(processes or available_cpus(), num_workers),
+        eval_timeout=positive(settings, "eval_timeout"),
+        start_method=str(settings.get("start_method", "spawn")),
+    )

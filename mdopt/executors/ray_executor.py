@@ -18,11 +18,13 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
+from collections.abc import Mapping
 from typing import Any
 
 from ..errors import ConfigError, EvaluationError
 from ..system import Candidate, EvaluatorFactory, Outcome
 from .inflight import DEPTH, PooledExecutor
+from .settings import available_cpus, positive
 
 _START_TIMEOUT = 300.0
 _MAX_CHUNK = 8  # candidates in one call, at most
@@ -34,11 +36,9 @@ class _Worker:
     def __init__(self, make_evaluator: EvaluatorFactory) -> None:
         import signal
 
-        from ..registry import registry
         from ..threads import one_native_thread
 
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
-        registry()  # load the installed plugins inside the worker, as on the driver
         self._evaluator = make_evaluator()
         one_native_thread()
 
@@ -117,10 +117,6 @@ class RayExecutor(PooledExecutor):
             raise EvaluationError(f"a Ray worker could not build its evaluator: {_cause(error)}") from None
         except ray.exceptions.GetTimeoutError:
             raise EvaluationError(f"Ray workers did not start within {_START_TIMEOUT:.0f} s") from None
-
-    def pids(self) -> list[int]:
-        """The worker processes' ids (for tests that kill one)."""
-        return self._await([a.pid.remote() for a in self._actors])
 
     def close(self) -> None:
         import ray
@@ -229,6 +225,18 @@ class RayExecutor(PooledExecutor):
             return None
         now = time.monotonic()
         return max(0.0, min(self._eval_timeout - (now - self._started_at[p]) for p in running.values())) + 0.01
+
+
+def build(settings: Mapping[str, Any], num_workers: int) -> RayExecutor:
+    """``executor=ray``: ``address`` (null: a local Ray instance for the run), ``num_cpus`` of
+    that instance (default: the CPUs available), ``eval_timeout`` in seconds."""
+    address = settings.get("address")
+    if address is not None and not isinstance(address, str):
+        raise ConfigError(f"executor.address must be 'auto', ray://HOST:PORT or null, got {address!r}")
+    return RayExecutor(
+        num_workers, address=address, num_cpus=positive(settings, "num_cpus", integer=True) or available_cpus(),
+        eval_timeout=positive(settings, "eval_timeout"),
+    )
 
 
 def _worker_lost() -> tuple[type[Exception], ...]:

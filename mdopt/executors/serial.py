@@ -3,7 +3,8 @@ fastest evaluators, where starting processes costs more than it saves."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
+from typing import Any
 
 from ..errors import EvaluationError
 from ..evaluation import evaluate_safely
@@ -34,3 +35,8 @@ class SerialExecutor(Executor):
     def close(self) -> None:
         self._evaluator = None
         self._submitted = []
+
+
+def build(settings: Mapping[str, Any], num_workers: int) -> SerialExecutor:
+    """``executor=serial``: no settings."""
+    return SerialExecutor()

@@ -8,7 +8,7 @@ from numbers import Real
 import numpy as np
 from numba import njit
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .dynamics import INTEGRATORS, step_scalars
 from .vehicle import VehicleParams

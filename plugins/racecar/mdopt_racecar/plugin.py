@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
-from mdopt import System, hookimpl
-from mdopt.registry import Command
+from mdopt import Command, System, hookimpl
 
 
 def _setup(config: Any) -> Any:
@@ -35,12 +35,12 @@ def _mincurv(argv: list[str]) -> int:
 
 
 @hookimpl
-def register_systems(register: Any) -> None:
+def register_systems(register: Callable[[System], None]) -> None:
     register(RACECAR)
 
 
 @hookimpl
-def register_commands(register: Any) -> None:
+def register_commands(register: Callable[[Command], None]) -> None:
     register(Command("racecar-replay", "simulate a racecar run's best candidate again; write its trajectory and picture",
                      _replay))
     register(Command("racecar-mincurv", "the minimum-curvature race line on a track, its lap time and LQR laps",

@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 from scipy.interpolate import splev, splprep
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .speed_profile import SpeedParams, speed_profile
 from .track import DEFAULT_SPACING, Track

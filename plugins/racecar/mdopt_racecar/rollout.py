@@ -22,7 +22,7 @@ from numbers import Integral, Real
 import numpy as np
 from numba import njit
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .actuation import (
     PROF_DT, PROF_INTEGRATOR, PROF_K, PROF_K_REVERSE, PROF_STEER_DELAY, PROF_V_KIN, SimProfile, actuate,

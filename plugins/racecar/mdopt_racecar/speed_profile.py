@@ -24,7 +24,7 @@ from typing import Union
 import numpy as np
 from numba import njit
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 
 def _check(owner: object, name: str, *, positive: bool = False) -> None:

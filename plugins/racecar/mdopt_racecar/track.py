@@ -21,7 +21,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .track_csv import read_centerline_csv
 from .track_geometry import resample_closed, self_intersection, signed_area, walk_projection

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 COLUMNS = ("x_m", "y_m", "w_tr_right_m", "w_tr_left_m")
 MIN_POINTS = 4

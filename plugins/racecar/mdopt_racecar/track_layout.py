@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .track_geometry import point_count, wrap_angle
 

@@ -13,7 +13,7 @@ from numbers import Real
 
 import numpy as np
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 # Slots of VehicleParams.as_array(), in field order.
 MU = 0  # tyre friction coefficient [-]

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 Point = tuple[float, float]
 

@@ -10,8 +10,7 @@ import functools
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from mdopt import SearchSpace, System, SystemSetup, hookimpl
-from mdopt.errors import ConfigError
+from mdopt import ConfigError, SearchSpace, System, SystemSetup, hookimpl
 
 NAME = "uav_stub"
 

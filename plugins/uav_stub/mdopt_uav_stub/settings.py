@@ -12,8 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from mdopt import Float, Integer, SearchSpace
-from mdopt.errors import ConfigError, SpaceError
+from mdopt import ConfigError, Float, Integer, SearchSpace, SpaceError
 
 from .course import Course
 from .flight import Limits

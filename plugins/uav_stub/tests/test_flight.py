@@ -8,6 +8,7 @@ import time
 from typing import Any
 
 import pytest
+from mdopt.testing import sample_params
 
 from mdopt_uav_stub.evaluator import METRICS
 from mdopt_uav_stub.plugin import setup
@@ -112,9 +113,8 @@ def test_shaped_penalty_can_be_switched_off(make_config: Any, make_candidate: An
 
 def test_an_evaluation_takes_about_a_millisecond(system_setup: Any, evaluator: Any, make_candidate: Any) -> None:
     space = system_setup.space
-    sampler = space.parametrization(0)
     candidates = [make_candidate(space)]
-    candidates += [make_candidate(space, index=i, **space.decode(sampler.sample().value).values) for i in range(49)]
+    candidates += [make_candidate(space, index=i, **p.values) for i, p in enumerate(sample_params(space, 49, 0))]
     evaluator.evaluate(candidates[0])  # compile, or load numba's cache
     started = time.perf_counter()
     for c in candidates:

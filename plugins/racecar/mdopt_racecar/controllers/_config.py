@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 if TYPE_CHECKING:
     from ..actuation import SimProfile

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 # Rows shared by every packed closed line (race line or track centerline), so one
 # search kernel serves both: position and unit tangent.

@@ -12,12 +12,24 @@ import difflib
 from collections.abc import Iterable
 from typing import Any
 
-from .errors import ConfigError, OptimizerError
-from .optimizer import Optimizer, OptimizerSpec
-from .space import SearchSpace
+import numpy as np
+
+from ..errors import ConfigError, OptimizerError
+from ..space import SearchSpace
+from .base import Optimizer, OptimizerSpec
+from .nevergrad_tree import optimizer_tree
 
 _DE_POPSIZES = ("standard", "dimension", "large")
 PAPER_SIX = ("CMA", "TwoPointsDE", "NoisyDE", "PSO", "OnePlusOne", "RandomSearch")
+
+
+def parametrization(space: SearchSpace, seed: int) -> Any:
+    """A seeded Nevergrad ``Array`` over the unit box of the space's free parameters, at their initial values."""
+    import nevergrad as ng
+
+    array = ng.p.Array(init=space.unit(space.initial()), lower=0.0, upper=1.0)
+    array.random_state = np.random.RandomState(seed)
+    return array
 
 
 def optimizer_names() -> Iterable[str]:
@@ -90,7 +102,7 @@ class NevergradOptimizer(Optimizer):
         _quiet_cma()
         family = _configured(spec)
         self.name = spec.name
-        self._optimizer = family(parametrization=space.parametrization(seed), budget=budget, num_workers=num_workers)
+        self._optimizer = family(parametrization=parametrization(space, seed), budget=budget, num_workers=num_workers)
         self._sped_up = False
 
     @property
@@ -102,18 +114,10 @@ class NevergradOptimizer(Optimizer):
         # Nevergrad's recast optimisers (Cobyla, Powell... which NGOpt may pick) drive scipy
         # from a thread of their own that would keep the process alive; stop every one, in
         # whichever wrapper (NGOpt, MetaCMA, portfolios) it sits.
-        pending, seen = [self._optimizer], set()
-        while pending:
-            optimizer = pending.pop()
-            if id(optimizer) in seen:
-                continue
-            seen.add(id(optimizer))
+        for optimizer in optimizer_tree(self._optimizer):
             thread = getattr(optimizer, "_messaging_thread", None)
             if thread is not None:
                 thread.stop()
-            for attribute in ("optim", "_optim", "optims"):
-                inner = getattr(optimizer, attribute, None)
-                pending.extend(inner if isinstance(inner, (list, tuple)) else [inner] if inner is not None else [])
 
     def _ask(self) -> tuple[Any, Any]:
         try:
@@ -132,7 +136,3 @@ class NevergradOptimizer(Optimizer):
             self._optimizer.tell(token, loss)
         except Exception as error:
             raise OptimizerError(f"Nevergrad's {self.name} failed in tell: {type(error).__name__}: {error}") from error
-
-
-def build(spec: OptimizerSpec, space: SearchSpace, budget: int, num_workers: int, seed: int) -> NevergradOptimizer:
-    return NevergradOptimizer(spec, space, budget, num_workers, seed)

@@ -16,7 +16,7 @@ from typing import Any
 
 from nevergrad.optimization.optimizerlib import _CMA
 
-_CONTAINERS = ("_optim", "optims")  # where Nevergrad's wrappers (MetaCMA, NGOpt, portfolios) keep theirs
+from .nevergrad_tree import optimizer_tree
 
 
 class CachedCMA(_CMA):
@@ -34,14 +34,6 @@ def speed_up(optimizer: Any) -> None:
     Wrappers create their inner optimiser on first use, so call this after an ``ask``; it
     reads private attributes only, never the properties that would create one.
     """
-    pending, seen = [optimizer], set()
-    while pending:
-        current = pending.pop()
-        if current is None or id(current) in seen:
-            continue
-        seen.add(id(current))
+    for current in optimizer_tree(optimizer):
         if type(current) is _CMA:
             current.__class__ = CachedCMA
-        for attribute in _CONTAINERS:
-            inner = getattr(current, "__dict__", {}).get(attribute)
-            pending.extend(inner if isinstance(inner, (list, tuple)) else [inner])

@@ -13,8 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import ConfigError
-from .space import Params, SearchSpace
+from ..errors import ConfigError
+from ..space import Params, SearchSpace
 
 
 @dataclass(frozen=True)

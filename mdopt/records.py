@@ -1,0 +1,67 @@
+"""What a plugin registers: one frozen record per kind, handed to a hook's ``register`` callback.
+
+A :class:`~mdopt.system.System` is the fourth kind; it lives with the rest of the system
+contract in :mod:`mdopt.system`. Each ``build`` is called once per run, on the head node.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the records only name these types; importing them here would pull in the loop
+    from .executors.base import Executor
+    from .optimizers.base import Optimizer, OptimizerSpec
+    from .space import SearchSpace
+    from .tracking.base import Tracker
+
+
+@dataclass(frozen=True)
+class OptimizerBackend:
+    """A family of optimisers (``optimizer.backend=NAME``).
+
+    ``build(spec, space, budget, num_workers, seed)`` makes one; ``names()`` lists the
+    optimiser names it knows, for help and error messages.
+    """
+
+    name: str
+    summary: str
+    build: Callable[[OptimizerSpec, SearchSpace, int, int, int], Optimizer]
+    names: Callable[[], Iterable[str]]
+
+
+@dataclass(frozen=True)
+class ExecutorKind:
+    """A way to run evaluations (``executor=NAME``).
+
+    ``build(settings, num_workers)`` makes an executor from the ``executor`` config group
+    (checking its own keys) for generations of ``num_workers`` candidates.
+    """
+
+    name: str
+    summary: str
+    build: Callable[[Mapping[str, Any], int], Executor]
+
+
+@dataclass(frozen=True)
+class TrackerKind:
+    """An experiment tracker (``tracking=NAME``).
+
+    ``build(settings, launch_dir)`` makes one from the ``tracking`` config group;
+    ``launch_dir`` is where the command was started, for relative stores.
+    """
+
+    name: str
+    summary: str
+    build: Callable[[Mapping[str, Any], Path], Tracker]
+
+
+@dataclass(frozen=True)
+class Command:
+    """An ``mdopt NAME ARGS...`` subcommand: ``main(args)`` returns the exit code."""
+
+    name: str
+    summary: str
+    main: Callable[[list[str]], int]
