@@ -1,19 +1,24 @@
 """The ``mdopt`` command: a thin Hydra wrapper around :func:`mdopt.run.run`.
 
 Before Hydra starts, every job the command line describes (one, or each of a ``-m`` sweep)
-is composed and validated, so a bad system, optimiser, group option or value is reported
-in one line with the valid choices and a non-zero exit, before any run begins.
+is composed and prepared, so a bad system, optimiser, group option or value is reported
+in one line with the valid choices and a non-zero exit, before any run begins. Each job
+then runs with what was prepared for it: its system is set up and its optimiser built once.
 """
 
 from __future__ import annotations
 
+import json
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import ConfigError, MdoptError
+
+if TYPE_CHECKING:
+    from .run import Prepared
 
 CONFIG_MODULE = "mdopt.conf"
 CONFIG_NAME = "config"
@@ -24,6 +29,8 @@ EXIT_INTERRUPTED = 130
 _FLAGS_WITH_VALUE = {"--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd", "--package", "-p",
                      "--experimental-rerun"}
 _MULTIRUN = {"-m", "--multirun"}
+#: The jobs validated before Hydra started, by their config, for the Hydra task to run.
+_PREPARED: dict[str, Prepared] = {}
 
 
 def register_search_path() -> None:
@@ -125,8 +132,12 @@ def _jobs(overrides: list[str], multirun: bool) -> list[list[str]]:
     return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
 
 
+def _job_key(config: Mapping[str, Any]) -> str:
+    return json.dumps(config, sort_keys=True, default=str)
+
+
 def validate(overrides: list[str], multirun: bool) -> int:
-    """Compose and prepare every job; raise ConfigError explaining the first bad one."""
+    """Compose and prepare every job, keeping each for its run; raise ConfigError explaining the first bad one."""
     from hydra import compose, initialize_config_module
     from hydra.errors import HydraException
     from omegaconf import OmegaConf
@@ -142,7 +153,7 @@ def validate(overrides: list[str], multirun: bool) -> int:
                 config = OmegaConf.to_container(cfg, resolve=True)
             except (HydraException, OmegaConfBaseException) as error:
                 raise ConfigError(_explain(error, job)) from None
-            prepare(config)  # type: ignore[arg-type]
+            _PREPARED[_job_key(config)] = prepare(config)  # type: ignore[arg-type]
     return len(jobs)
 
 
@@ -204,8 +215,9 @@ def _task(cfg: Any) -> float | None:
 
     config = OmegaConf.to_container(cfg, resolve=True)
     run_dir = Path(HydraConfig.get().runtime.output_dir)
+    prepared = _PREPARED.pop(_job_key(config), None)  # type: ignore[arg-type]
     try:
-        result = run(config, run_dir, launch_dir=Path(get_original_cwd()))  # type: ignore[arg-type]
+        result = run(config, run_dir, launch_dir=Path(get_original_cwd()), prepared=prepared)  # type: ignore[arg-type]
     except MdoptError as error:
         _fail(str(error), EXIT_FAILED)
     except KeyboardInterrupt:

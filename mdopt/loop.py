@@ -17,33 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConfigError, EvaluationError
+from .errors import EvaluationError
 from .executors.base import Executor
 from .optimizers.base import Optimizer
+from .settings import RunSettings
 from .space import SearchSpace
 from .stats import GenerationStats, summarise
 from .system import Candidate, Outcome
-
-
-@dataclass(frozen=True)
-class LoopSettings:
-    budget: int
-    num_workers: int
-    seed: int
-    penalty: float = 99999.0
-    max_failure_rate: float = 0.5
-
-    def __post_init__(self) -> None:
-        for name in ("budget", "num_workers"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
-        if not isinstance(self.penalty, (int, float)) or not math.isfinite(self.penalty):
-            raise ConfigError(f"penalty must be a finite number, got {self.penalty!r}")
-        if not 0.0 <= self.max_failure_rate <= 1.0:
-            raise ConfigError(f"max_failure_rate must be in [0, 1], got {self.max_failure_rate!r}")
 
 
 @dataclass(frozen=True)
@@ -108,7 +88,7 @@ class OptimisationLoop:
     """Runs generations until the budget is spent or ``should_stop`` says so."""
 
     def __init__(
-        self, space: SearchSpace, executor: Executor, settings: LoopSettings, observers: Sequence[Observer] = (),
+        self, space: SearchSpace, executor: Executor, settings: RunSettings, observers: Sequence[Observer] = (),
     ) -> None:
         self.space = space
         self.executor = executor

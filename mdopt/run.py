@@ -1,8 +1,11 @@
 """One optimisation run from a composed config: testable without Hydra's command line.
 
-``prepare`` turns the config into typed parts and validates everything it can before any
-process starts, so the CLI can check every job of a sweep up front. ``run`` wires the parts
-together, runs the loop, and always closes the executor and the tracker.
+A run has three stages. :func:`prepare` turns the config into typed parts and validates
+everything it can before any process starts (so the CLI can check every job of a sweep up
+front): it sets up the system and builds the optimiser, once. :func:`open_run` makes the
+run directory's writers, the tracker and the executor (or reloads a checkpoint, resuming);
+:func:`drive` runs the loop; :func:`close_run` always closes what was opened and writes
+what is only known at the end. :func:`run` does all three.
 """
 
 from __future__ import annotations
@@ -24,37 +27,36 @@ import yaml
 
 from .checkpoint import Checkpoint, Checkpointer, differences, fingerprint
 from .checkpoint import load as load_checkpoint
-from .errors import ConfigError, ResumeError
-from .loop import Evaluation, LoopSettings, LoopState, OptimisationLoop
-from .optimizers.base import OptimizerSpec
+from .errors import ResumeError
+from .executors.base import Executor
+from .loop import Evaluation, LoopState, OptimisationLoop, Observer
+from .optimizers.base import Optimizer, OptimizerSpec
 from .outputs import BEST, HISTORY, BestWriter, HistoryWriter, atomic_write, best_document
 from .progress import Progress
 from .registry import registry
+from .settings import RunSettings
 from .space import SearchSpace
 from .stats import GenerationStats
 from .system import BestResult, System, SystemSetup
 from .threads import one_native_thread
-from .tracking.base import RunInfo
+from .tracking.base import RunInfo, Tracker
 
 CONFIG = "config.yaml"
 CONVERGENCE = "convergence.png"
-_TOP_LEVEL = {
-    "system", "optimizer", "executor", "tracking", "budget", "num_workers", "seed", "penalty",
-    "max_failure_rate", "progress", "space", "resume", "checkpoint_interval",
-}
-_PROGRESS = ("auto", "live", "plain", "none")
 
 
 @dataclass(frozen=True)
 class Prepared:
-    """A validated run: the system set up, the space narrowed, the settings typed."""
+    """A validated run: the system set up, the space narrowed, the settings typed, the optimiser built."""
 
     config: dict[str, Any]
     system: System
     setup: SystemSetup
     space: SearchSpace
-    optimizer: OptimizerSpec
-    settings: LoopSettings
+    spec: OptimizerSpec
+    settings: RunSettings
+    #: Built by ``prepare`` (which checks its name, popsize and options so), used by a fresh run.
+    optimizer: Optimizer
 
 
 @dataclass(frozen=True)
@@ -72,46 +74,20 @@ class RunResult:
     loop_seconds: float
 
 
-def _section(config: Mapping[str, Any], key: str) -> dict[str, Any]:
-    value = config.get(key)
-    if not isinstance(value, Mapping):
-        raise ConfigError(f"config group {key!r} is missing or not a table")
-    return dict(value)
-
-
 def prepare(config: Mapping[str, Any]) -> Prepared:
-    """Validate a plain, resolved config and set up its system; nothing is started."""
+    """Validate a plain, resolved config, set up its system and build its optimiser; nothing is started."""
     config = dict(config)
-    unknown = set(config) - _TOP_LEVEL - {"hydra"}
-    plugin_groups = {k for k in unknown if isinstance(config[k], Mapping)}  # a system's own groups (track...)
-    if unknown - plugin_groups:
-        raise ConfigError(f"unknown setting(s) {', '.join(sorted(unknown - plugin_groups))}")
+    settings = RunSettings.from_config(config)
     plugins = registry()
-    system = plugins.system(str(_section(config, "system").get("name")))
-    optimizer = OptimizerSpec.from_config(_section(config, "optimizer"))
-    backend = plugins.optimizer_backend(optimizer.backend)
-    plugins.executor(str(_section(config, "executor").get("name")))
-    plugins.tracker(str(_section(config, "tracking").get("name")))
-    interval = config.get("checkpoint_interval", 1.0)
-    if isinstance(interval, bool) or not isinstance(interval, (int, float)) or not 0 <= interval < math.inf:
-        raise ConfigError(f"checkpoint_interval must be a number of seconds >= 0, got {interval!r}")
-    if config.get("progress") not in _PROGRESS:
-        raise ConfigError(f"unknown progress mode {config.get('progress')!r}; choose one of: {', '.join(_PROGRESS)}")
-    settings = LoopSettings(
-        budget=config.get("budget"),  # type: ignore[arg-type]  # validated by LoopSettings
-        num_workers=config.get("num_workers"),  # type: ignore[arg-type]
-        seed=config.get("seed"),  # type: ignore[arg-type]
-        penalty=config.get("penalty", 99999.0),  # type: ignore[arg-type]
-        max_failure_rate=config.get("max_failure_rate", 0.5),  # type: ignore[arg-type]
-    )
+    system = plugins.system(str(config["system"].get("name")))
+    spec = OptimizerSpec.from_config(config["optimizer"])
+    backend = plugins.optimizer_backend(spec.backend)
+    plugins.executor(str(config["executor"].get("name")))
+    plugins.tracker(str(config["tracking"].get("name")))
     setup = system.setup(config)
-    freeze = _section(config, "space").get("freeze") or []
-    if isinstance(freeze, str):
-        freeze = [freeze]
-    space = setup.space.freeze(list(freeze)) if freeze else setup.space
-    # Building the optimiser once checks its name, popsize and options before any worker starts.
-    backend.build(optimizer, space, settings.budget, settings.num_workers, settings.seed)
-    return Prepared(config, system, setup, space, optimizer, settings)
+    space = setup.space.freeze(list(settings.freeze)) if settings.freeze else setup.space
+    optimizer = backend.build(spec, space, settings.budget, settings.num_workers, settings.seed)
+    return Prepared(config, system, setup, space, spec, settings, optimizer)
 
 
 def flatten(config: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
@@ -136,80 +112,108 @@ def git_commit(directory: Path) -> str | None:
     return done.stdout.strip() or None if done.returncode == 0 else None
 
 
-def run(config: Mapping[str, Any], run_dir: Path, launch_dir: Path | None = None) -> RunResult:
+@dataclass
+class OpenRun:
+    """A run with its directory, writers, tracker and executor made, nothing started yet."""
+
+    prepared: Prepared
+    run_dir: Path
+    launch_dir: Path
+    public: dict[str, Any]
+    previous: Checkpoint | None
+    state: LoopState
+    tracker: Tracker
+    executor: Executor
+    history: HistoryWriter
+    checkpointer: Checkpointer
+    observers: list[Observer]
+    status: str = "FAILED"
+    loop_seconds: float = math.nan
+
+
+def run(
+    config: Mapping[str, Any], run_dir: Path, launch_dir: Path | None = None, prepared: Prepared | None = None
+) -> RunResult:
     """Run one optimisation from a plain config, writing its outputs into ``run_dir``.
 
     With ``resume`` set in the config, continue the run in that directory instead, from its
     checkpoint. Ctrl-C stops after the generation in flight (status KILLED); a second one
-    stops at once.
+    stops at once. ``prepared``, if given, is ``prepare(config)`` done already (the CLI
+    prepares every job of a sweep before the first starts).
     """
-    prepared = prepare(config)
-    launch_dir = launch_dir or Path.cwd()
-    resume = prepared.config.get("resume")
-    run_dir = Path(resume) if resume else run_dir
-    run_dir.mkdir(parents=True, exist_ok=True)
-    plugins = registry()
-    cfg, space, settings, setup = prepared.config, prepared.space, prepared.settings, prepared.setup
-    public = {k: v for k, v in cfg.items() if k not in ("hydra", "resume")}
-    run_fingerprint = fingerprint(public, space.describe(), _TOP_LEVEL)
-    previous = _load_checkpoint(run_dir, run_fingerprint) if resume else None
-
-    tracking = _section(cfg, "tracking")
-    tracker = plugins.tracker(tracking["name"]).build(tracking, launch_dir)
-    executor_settings = _section(cfg, "executor")
-    executor = plugins.executor(executor_settings["name"]).build(executor_settings, settings.num_workers)
-    if previous is not None:
-        state = previous.state
-    else:
-        optimizer = plugins.optimizer_backend(prepared.optimizer.backend).build(
-            prepared.optimizer, space, settings.budget, settings.num_workers, settings.seed
-        )
-        state = LoopState(optimizer=optimizer)
-    atomic_write(run_dir / CONFIG, yaml.safe_dump(public, sort_keys=False).encode())
-    identity = {"system": prepared.system.name, "optimizer": prepared.optimizer.name, "seed": settings.seed}
-    history = HistoryWriter(run_dir / HISTORY, space, setup.metrics, keep=state.evaluations)
-    best_writer = BestWriter(run_dir / BEST, space, identity)
-    if state.best is not None:
-        best_writer.write(state.best)
-    checkpointer = Checkpointer(
-        run_dir, run_fingerprint, tracker, history, float(cfg.get("checkpoint_interval", 1.0))
-    )
-    observers = [history, best_writer, tracker, Progress(settings.budget, str(cfg.get("progress", "auto"))),
-                 checkpointer]
-    status, loop_seconds = "FAILED", math.nan
+    opened = open_run(prepared or prepare(config), run_dir, launch_dir or Path.cwd())
     try:
-        with _GracefulInterrupt() as interrupt:
-            tracker.start(_run_info(prepared, public, run_dir, launch_dir, previous))
-            if previous is not None:
-                tracker.catch_up(state.stats)
-            executor.start(setup.make_evaluator)
-            with _steady_head():
-                started = time.perf_counter()
-                OptimisationLoop(space, executor, settings, observers).run(state, should_stop=interrupt.requested)
-                loop_seconds = time.perf_counter() - started
-            checkpointer.save(state)
-            status = "KILLED" if state.evaluations < settings.budget else "FINISHED"
+        drive(opened)
     except KeyboardInterrupt:
-        status = "KILLED"
+        opened.status = "KILLED"
         raise
     finally:
-        executor.close()
-        state.optimizer.close()
-        history.close()
-        artifacts = _final_outputs(run_dir, prepared, state, identity)
-        tracker.finish(status, artifacts)
+        close_run(opened)
+    state, tracker = opened.state, opened.tracker
     return RunResult(
-        run_dir=run_dir,
-        space=space,
+        run_dir=opened.run_dir,
+        space=opened.prepared.space,
         best=state.best,
         evaluations=state.evaluations,
         generations=state.generation,
         stats=tuple(state.stats),
         tracker_run_id=tracker.run_id,
         tracker_location=tracker.location,
-        status=status,
-        loop_seconds=loop_seconds,
+        status=opened.status,
+        loop_seconds=opened.loop_seconds,
     )
+
+
+def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path) -> OpenRun:
+    """Make the run directory, its writers, the tracker and the executor; reload the checkpoint if resuming."""
+    cfg, space, settings = prepared.config, prepared.space, prepared.settings
+    run_dir = Path(settings.resume) if settings.resume else run_dir
+    run_dir.mkdir(parents=True, exist_ok=True)
+    plugins = registry()
+    public = {k: v for k, v in cfg.items() if k not in ("hydra", "resume")}
+    run_fingerprint = fingerprint(public, space.describe(), set(RunSettings.keys()))
+    previous = _load_checkpoint(run_dir, run_fingerprint) if settings.resume else None
+    if previous is not None:
+        prepared.optimizer.close()  # the checkpoint's optimiser carries on instead
+    state = previous.state if previous is not None else LoopState(optimizer=prepared.optimizer)
+
+    tracker = plugins.tracker(cfg["tracking"]["name"]).build(cfg["tracking"], launch_dir)
+    executor = plugins.executor(cfg["executor"]["name"]).build(cfg["executor"], settings.num_workers)
+    atomic_write(run_dir / CONFIG, yaml.safe_dump(public, sort_keys=False).encode())
+    history = HistoryWriter(run_dir / HISTORY, space, prepared.setup.metrics, keep=state.evaluations)
+    best_writer = BestWriter(run_dir / BEST, space, _identity(prepared))
+    if state.best is not None:
+        best_writer.write(state.best)
+    checkpointer = Checkpointer(run_dir, run_fingerprint, tracker, history, float(settings.checkpoint_interval))
+    observers = [history, best_writer, tracker, Progress(settings.budget, settings.progress), checkpointer]
+    return OpenRun(prepared, run_dir, launch_dir, public, previous, state, tracker, executor, history,
+                   checkpointer, observers)
+
+
+def drive(opened: OpenRun) -> None:
+    """Start the tracker and the workers and run the loop until the budget is spent or Ctrl-C."""
+    prepared, state, settings = opened.prepared, opened.state, opened.prepared.settings
+    with _GracefulInterrupt() as interrupt:
+        opened.tracker.start(_run_info(prepared, opened.public, opened.run_dir, opened.launch_dir, opened.previous))
+        if opened.previous is not None:
+            opened.tracker.catch_up(state.stats)
+        opened.executor.start(prepared.setup.make_evaluator)
+        loop = OptimisationLoop(prepared.space, opened.executor, settings, opened.observers)
+        with _steady_head():
+            started = time.perf_counter()
+            loop.run(state, should_stop=interrupt.requested)
+            opened.loop_seconds = time.perf_counter() - started
+        opened.checkpointer.save(state)
+        opened.status = "KILLED" if state.evaluations < settings.budget else "FINISHED"
+
+
+def close_run(opened: OpenRun) -> None:
+    """Stop the workers and the optimiser, write the final outputs, close the tracker with the status."""
+    opened.executor.close()
+    opened.state.optimizer.close()
+    opened.history.close()
+    artifacts = _final_outputs(opened.run_dir, opened.prepared, opened.state)
+    opened.tracker.finish(opened.status, artifacts)
 
 
 @contextmanager
@@ -246,7 +250,7 @@ def _run_info(
 
     name, settings = prepared.system.name, prepared.settings
     tags = {
-        "system": name, "optimizer": prepared.optimizer.name, "seed": str(settings.seed),
+        "system": name, "optimizer": prepared.spec.name, "seed": str(settings.seed),
         "executor": str(public["executor"]["name"]), "mdopt.version": __version__,
         "run_dir": str(run_dir.resolve()),
     }
@@ -288,18 +292,23 @@ class _GracefulInterrupt:
             signal.signal(signal.SIGINT, self._previous)
 
 
-def _final_outputs(run_dir: Path, prepared: Prepared, state: LoopState, identity: dict[str, Any]) -> list[Path]:
+def _identity(prepared: Prepared) -> dict[str, Any]:
+    """What best.yaml says the run was."""
+    return {"system": prepared.system.name, "optimizer": prepared.spec.name, "seed": prepared.settings.seed}
+
+
+def _final_outputs(run_dir: Path, prepared: Prepared, state: LoopState) -> list[Path]:
     """Write what is only known at the end, and list every file worth keeping as an artifact."""
     artifacts = [run_dir / HISTORY, run_dir / CONFIG]
     if state.best is None:
-        document = {**identity, "objective": None, "feasible": False,
+        document = {**_identity(prepared), "objective": None, "feasible": False,
                     "note": f"no feasible candidate in {state.evaluations} evaluations"}
         atomic_write(run_dir / BEST, yaml.safe_dump(document, sort_keys=False).encode())
     artifacts.append(run_dir / BEST)
     if state.stats:
         from .plot import convergence_plot
 
-        title = f"{prepared.system.name} · {prepared.optimizer.name} · seed {prepared.settings.seed}"
+        title = f"{prepared.system.name} · {prepared.spec.name} · seed {prepared.settings.seed}"
         artifacts.append(convergence_plot(state.stats, run_dir / CONVERGENCE, title, prepared.setup.objective_label))
     if state.best is not None and prepared.setup.artifacts is not None:
         best = BestResult(state.best.candidate, state.best.outcome)

@@ -11,7 +11,7 @@ The order never depends on scheduling, so neither do results.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from types import TracebackType
 
 from ..system import Candidate, EvaluatorFactory, Outcome
@@ -38,12 +38,6 @@ class Executor(ABC):
     @abstractmethod
     def close(self) -> None:
         """Called once at the end, also after an error: stop every worker. Safe to call twice."""
-
-    def evaluate(self, candidates: Sequence[Candidate]) -> list[Outcome]:
-        """The outcomes of a whole batch, in order."""
-        for candidate in candidates:
-            self.submit(candidate)
-        return list(self.results())
 
     def __enter__(self) -> "Executor":
         return self
