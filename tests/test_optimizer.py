@@ -97,3 +97,34 @@ def test_cma_speed_up_changes_no_number_through_restarts_and_pickling():
         strategies.add(id(ours.native.optim._es))
     assert type(ours.native.optim) is CachedCMA
     assert len(strategies) > 2  # the strategy converged and was restarted, by Nevergrad's own code
+
+
+def test_the_walk_over_nevergrads_wrappers_finds_their_optimizers():
+    """The walk reads Nevergrad 1.0's private attributes; a Nevergrad that renames them fails here."""
+    from nevergrad.optimization.optimizerlib import _CMA
+
+    from mdopt.optimizers.nevergrad_cma import CachedCMA
+    from mdopt.optimizers.nevergrad_tree import optimizer_tree
+
+    for name in ("MetaCMA", "NGOpt", "Portfolio"):
+        optimizer = _build(name)
+        optimizer.tell(optimizer.ask(), 1.0)
+        tree = list(optimizer_tree(optimizer.native))
+        assert len(tree) > 1, f"found nothing inside {name}"
+        assert not any(type(inner) is _CMA for inner in tree)  # every plain CMA switched to the cached one
+        if name == "MetaCMA":
+            assert any(isinstance(inner, CachedCMA) for inner in tree)
+
+
+def test_nevergrad_is_capped_below_the_next_minor_version_and_the_installed_one_fits():
+    import tomllib
+    from importlib.metadata import version
+    from pathlib import Path
+
+    from packaging.requirements import Requirement
+
+    pyproject = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    (requirement,) = [Requirement(r) for r in pyproject["project"]["dependencies"] if r.startswith("nevergrad")]
+    assert any(spec.operator == "<" for spec in requirement.specifier), "nevergrad needs an upper bound"
+    assert requirement.specifier.contains(version("nevergrad"))
+    assert not requirement.specifier.contains("1.1.0")

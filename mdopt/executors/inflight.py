@@ -1,8 +1,10 @@
 """The bookkeeping of a generation in flight, shared by the executors that have workers.
 
-:class:`PooledExecutor` is the streaming half of such an executor: each ``submit`` hands the
-candidate out at once if a worker can take it, ``results`` waits for the outcomes in order;
-a subclass says how candidates go to its workers and how their answers come back.
+:class:`PooledExecutor` is what such an executor does whatever its transport: each ``submit``
+hands the candidate out at once if a worker can take it, ``results`` waits for the outcomes
+in order, an evaluation past ``eval_timeout`` is recorded as failed and its worker
+replaced, and the candidates of a worker that died are retried. A subclass says how
+candidates go to its workers, how their answers come back, and how a worker is replaced.
 
 Each submitted candidate gets a ticket, unique over the run, so an answer that arrives
 after its generation was abandoned (by an error) is recognised and dropped. Tickets wait
@@ -12,9 +14,10 @@ finish and leave in the order of submission.
 
 from __future__ import annotations
 
+import time
 from abc import abstractmethod
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 
 from ..errors import EvaluationError
 from ..system import Candidate, Outcome
@@ -73,13 +76,19 @@ class InFlight:
 
 
 class PooledExecutor(Executor):
-    """An executor whose workers take candidates as they are submitted."""
+    """An executor whose workers take candidates as they are submitted.
+
+    Workers are known by their slot, a position that a replacement takes over.
+    """
 
     #: How the executor is named in errors.
     label = "pooled"
 
-    def __init__(self, max_retries: int) -> None:
+    def __init__(self, max_retries: int, eval_timeout: float | None) -> None:
         self._flight = InFlight(max_retries)
+        self._eval_timeout = eval_timeout
+        #: How many workers died or were killed and replaced, over the executor's life.
+        self.replaced = 0
 
     def submit(self, candidate: Candidate) -> None:
         if not self._started():
@@ -95,6 +104,39 @@ class PooledExecutor(Executor):
         self._dispatch()
         self._collect(block=True)
 
+    def _sweep_timeouts(self) -> None:
+        """Record every evaluation running past ``eval_timeout`` as failed, and replace its worker."""
+        if self._eval_timeout is None:
+            return
+        now = time.monotonic()
+        for slot, started in self._busy().items():
+            if now - started > self._eval_timeout:
+                self._flight.finish(self._take_running(slot), Outcome.failure(
+                    f"timeout: evaluation ran past eval_timeout={self._eval_timeout:g} s"
+                ))
+                self._replace(slot)
+
+    def _wait_timeout(self) -> float | None:
+        """How long ``_collect`` may block before the next evaluation could time out (None: no limit)."""
+        busy = self._busy()
+        if self._eval_timeout is None or not busy:
+            return None
+        now = time.monotonic()
+        return max(0.0, min(self._eval_timeout - (now - started) for started in busy.values())) + 0.01
+
+    def _lost(self, slot: int, tickets: Sequence[int], worker: str, detail: str) -> None:
+        """The worker in ``slot`` died evaluating ``tickets``: retry them (or fail them, past
+        ``max_retries``), ahead of everything waiting and in their order, and replace it."""
+        for ticket in reversed(tickets):
+            self._flight.lost(ticket, worker, detail)
+        self._replace(slot)
+
+    def _replace(self, slot: int) -> None:
+        """Start a worker in ``slot`` instead of the one there; what it held but never started goes back."""
+        self._flight.hand_back(self._release(slot))
+        self._restart(slot)
+        self.replaced += 1
+
     @abstractmethod
     def _started(self) -> bool:
         """Whether ``start`` has run (and ``close`` not yet)."""
@@ -105,4 +147,21 @@ class PooledExecutor(Executor):
 
     @abstractmethod
     def _collect(self, block: bool) -> None:
-        """Take the answers that have arrived (waiting for one if ``block``), and notice dead or late workers."""
+        """Take the answers that have arrived (waiting for one if ``block``, at most ``_wait_timeout()``),
+        and notice dead workers (``_lost``) and late ones (``_sweep_timeouts``)."""
+
+    @abstractmethod
+    def _busy(self) -> dict[int, float]:
+        """The slots evaluating a candidate, each with the ``time.monotonic()`` it started that one at."""
+
+    @abstractmethod
+    def _take_running(self, slot: int) -> int:
+        """Remove and return the ticket ``slot`` is evaluating (it timed out)."""
+
+    @abstractmethod
+    def _release(self, slot: int) -> list[int]:
+        """Remove and return the tickets ``slot`` holds but never started, in their order."""
+
+    @abstractmethod
+    def _restart(self, slot: int) -> None:
+        """Stop the worker in ``slot`` (if it still runs) and start a new one there."""

@@ -24,7 +24,7 @@ from typing import Any
 
 from ..errors import ConfigError, EvaluationError
 from ..evaluation import evaluate_safely
-from ..system import EvaluatorFactory, Outcome
+from ..system import EvaluatorFactory
 from ..threads import one_native_thread
 from .inflight import DEPTH, PooledExecutor
 from .settings import available_cpus, positive
@@ -78,14 +78,11 @@ class LocalExecutor(PooledExecutor):
         methods = multiprocessing.get_all_start_methods()
         if start_method not in methods:
             raise ConfigError(f"unknown executor.start_method {start_method!r}; choose one of: {', '.join(methods)}")
-        super().__init__(max_retries)
+        super().__init__(max_retries, eval_timeout)
         self.parallelism = processes
-        self._eval_timeout = eval_timeout
         self._context = multiprocessing.get_context(start_method)
         self._workers: list[_Worker] = []
         self._make_evaluator: EvaluatorFactory | None = None
-        #: How many workers died or were killed and replaced, over the executor's life.
-        self.replaced = 0
 
     # -- life cycle -------------------------------------------------------------------------
 
@@ -135,15 +132,22 @@ class LocalExecutor(PooledExecutor):
             raise EvaluationError(f"a worker could not build its evaluator: {detail}")
         worker.ready = True
 
-    def _replace(self, worker: _Worker) -> None:
-        """Kill ``worker`` and start another in its place; the candidates it held but never started go back."""
-        self._flight.hand_back(list(worker.tickets))
+    def _busy(self) -> dict[int, float]:
+        return {slot: w.started_at for slot, w in enumerate(self._workers) if w.tickets}
+
+    def _take_running(self, slot: int) -> int:
+        return self._workers[slot].tickets.popleft()
+
+    def _release(self, slot: int) -> list[int]:
+        return list(self._workers[slot].tickets)
+
+    def _restart(self, slot: int) -> None:
+        worker = self._workers[slot]
         if worker.process.is_alive():
             worker.process.kill()
         worker.process.join()
         worker.connection.close()
-        self._workers[self._workers.index(worker)] = self._spawn()
-        self.replaced += 1
+        self._workers[slot] = self._spawn()
 
     # -- evaluation -------------------------------------------------------------------------
 
@@ -172,19 +176,12 @@ class LocalExecutor(PooledExecutor):
         if not watched:
             return
         handles: list[Any] = [w.connection for w in watched] + [w.process.sentinel for w in watched]
-        for handle in wait(handles, timeout=self._wait_timeout(watched) if block else 0.0):
+        for handle in wait(handles, timeout=self._wait_timeout() if block else 0.0):
             worker = next((w for w in watched if handle in (w.connection, w.process.sentinel)), None)
             if worker is None or worker not in self._workers:
                 continue  # already replaced during this round
             self._receive(worker)
-        if self._eval_timeout is not None:
-            now = time.monotonic()
-            for worker in list(self._workers):
-                if worker.tickets and now - worker.started_at > self._eval_timeout:
-                    self._flight.finish(worker.tickets.popleft(), Outcome.failure(
-                        f"timeout: evaluation ran past eval_timeout={self._eval_timeout:g} s"
-                    ))
-                    self._replace(worker)
+        self._sweep_timeouts()
 
     def _receive(self, worker: _Worker) -> None:
         try:
@@ -207,16 +204,8 @@ class LocalExecutor(PooledExecutor):
         if not worker.ready and not worker.tickets:
             code = worker.process.exitcode
             raise EvaluationError(f"a worker exited with code {code} before it was ready")
-        if worker.tickets:
-            self._flight.lost(worker.tickets.popleft(), "worker", f" (exit code {worker.process.exitcode})")
-        self._replace(worker)
-
-    def _wait_timeout(self, watched: list[_Worker]) -> float | None:
-        if self._eval_timeout is None:
-            return None
-        now = time.monotonic()
-        remaining = [self._eval_timeout - (now - w.started_at) for w in watched if w.tickets]
-        return max(0.0, min(remaining)) + 0.01 if remaining else None
+        running = [worker.tickets.popleft()] if worker.tickets else []
+        self._lost(self._workers.index(worker), running, "worker", f" (exit code {worker.process.exitcode})")
 
 
 def build(settings: Mapping[str, Any], num_workers: int) -> LocalExecutor:

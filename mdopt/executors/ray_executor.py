@@ -64,12 +64,11 @@ class RayExecutor(PooledExecutor):
     ) -> None:
         if max_actors < 1:
             raise ConfigError(f"the Ray executor needs at least one actor, got {max_actors}")
-        super().__init__(max_retries)
+        super().__init__(max_retries, eval_timeout)
         self._max_actors = max_actors
         self.parallelism = max_actors
         self._address = address
         self._num_cpus = num_cpus
-        self._eval_timeout = eval_timeout
         self._actors: list[Any] = []
         self._starting: dict[int, Any] = {}  # position of a replacement -> its readiness ref
         # Each actor's queue holds (ref, tickets) of the calls sent to it, in the order it runs them.
@@ -79,8 +78,6 @@ class RayExecutor(PooledExecutor):
         self._actor_class: Any = None
         self._make_evaluator: EvaluatorFactory | None = None
         self._started_ray = False
-        #: How many actors died or were killed and replaced, over the executor's life.
-        self.replaced = 0
 
     def start(self, make_evaluator: EvaluatorFactory) -> None:
         import ray
@@ -174,7 +171,7 @@ class RayExecutor(PooledExecutor):
         starting = {ref: position for position, ref in self._starting.items()}
         if not running and not starting:
             return
-        timeout = self._wait_timeout(running) if block else 0.0
+        timeout = self._wait_timeout() if block else 0.0
         ready, _ = ray.wait([*running, *starting], num_returns=1, timeout=timeout)
         for ref in ready:
             if ref in starting:
@@ -189,42 +186,32 @@ class RayExecutor(PooledExecutor):
                 self._started_at[position] = time.monotonic()  # it has taken the next one, if any
             except _worker_lost() as error:
                 self._alone.update(tickets)
-                for ticket in reversed(tickets):
-                    self._flight.lost(ticket, "Ray worker", f": {_cause(error)}")
-                self._replace(position)
-        if self._eval_timeout is not None:
-            now = time.monotonic()
-            for position, queue in enumerate(self._queues):
-                if queue and now - self._started_at[position] > self._eval_timeout:
-                    _, (ticket,) = queue.popleft()  # one per call under eval_timeout
-                    self._flight.finish(ticket, Outcome.failure(
-                        f"timeout: evaluation ran past eval_timeout={self._eval_timeout:g} s"
-                    ))
-                    self._replace(position)
+                self._lost(position, tickets, "Ray worker", f": {_cause(error)}")
+        self._sweep_timeouts()
 
-    def _replace(self, position: int) -> None:
-        """Kill the actor at ``position`` and start another there; it gets work once ready.
+    def _busy(self) -> dict[int, float]:
+        return {position: self._started_at[position] for position, queue in enumerate(self._queues) if queue}
 
-        The candidates queued behind the one it was on were never started: they are handed out again.
-        """
+    def _take_running(self, slot: int) -> int:
+        _, (ticket,) = self._queues[slot].popleft()  # one per call under eval_timeout
+        return ticket
+
+    def _release(self, slot: int) -> list[int]:
+        queue = self._queues[slot]
+        tickets = [ticket for _, call in queue for ticket in call]
+        queue.clear()
+        return tickets
+
+    def _restart(self, slot: int) -> None:
+        """Kill the actor at ``slot`` and start another there; it gets work once it has built its evaluator."""
         import ray
 
-        queue = self._queues[position]
-        self._flight.hand_back([ticket for _, tickets in queue for ticket in tickets])
-        queue.clear()
         try:
-            ray.kill(self._actors[position])
+            ray.kill(self._actors[slot])
         except Exception:
             pass
-        self._actors[position] = self._spawn()
-        self._starting[position] = self._actors[position].pid.remote()
-        self.replaced += 1
-
-    def _wait_timeout(self, running: dict[Any, int]) -> float | None:
-        if self._eval_timeout is None or not running:  # nothing running: only replacements are awaited
-            return None
-        now = time.monotonic()
-        return max(0.0, min(self._eval_timeout - (now - self._started_at[p]) for p in running.values())) + 0.01
+        self._actors[slot] = self._spawn()
+        self._starting[slot] = self._actors[slot].pid.remote()
 
 
 def build(settings: Mapping[str, Any], num_workers: int) -> RayExecutor:
