@@ -132,8 +132,7 @@ def efficiency(budget: int, repeats: int, workdir: Path) -> None:
 
 
 def overhead(budget: int, repeats: int, workdir: Path) -> None:
-    from mdopt import hookimpl
-    from mdopt.registry import register_plugin
+    from mdopt import hookimpl, register_plugin
     from mdopt.testing import quadratic_system
 
     class Plugin:

@@ -21,9 +21,8 @@ from pathlib import Path
 import nevergrad as ng
 import numpy as np
 
-from mdopt import hookimpl
+from mdopt import hookimpl, register_plugin
 from mdopt.optimizers.nevergrad_backend import PAPER_SIX
-from mdopt.registry import register_plugin
 from mdopt.run import run
 from mdopt.testing import quadratic_system
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from mdopt.registry import register_plugin
+from mdopt import register_plugin
 from mdopt.testing import QuadraticEvaluator, quadratic_system
 
 PARAMS = {

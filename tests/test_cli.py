@@ -13,12 +13,13 @@ import yaml
 from mlflow.tracking import MlflowClient
 from support import history_without_times as history
 
+pytestmark = pytest.mark.e2e  # the mdopt command in subprocesses
+
 MDOPT = str(Path(sys.executable).with_name("mdopt"))
-OPTIMIZERS = ("cma", "twopointsde", "noisyde", "pso", "oneplusone", "randomsearch")
 
 
-def mdopt(cwd: Path, *args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
+def mdopt(cwd: Path, *args: str, timeout: float = 300, **env_changes: str) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "HYDRA_FULL_ERROR": "0", **env_changes}
     return subprocess.run([MDOPT, *args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
 
 
@@ -30,10 +31,9 @@ def client(cwd: Path) -> MlflowClient:
     return MlflowClient(tracking_uri=f"sqlite:///{cwd / 'mlflow.db'}")
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("optimizer", OPTIMIZERS)
-def test_each_of_the_papers_optimizers_runs_uav_stub_end_to_end(tmp_path, optimizer):
-    done = mdopt(tmp_path, "system=uav_stub", f"optimizer={optimizer}", "budget=96", "seed=0")
+def test_a_run_of_uav_stub_end_to_end(tmp_path):
+    # One optimiser here: test_optimizer.py runs each of the paper's six in-process.
+    done = mdopt(tmp_path, "system=uav_stub", "optimizer=pso", "budget=96", "seed=0")
     assert done.returncode == 0, done.stderr
     (run_dir,) = run_dirs(tmp_path)
     assert len(history(run_dir)) == 97
@@ -49,7 +49,8 @@ def test_each_of_the_papers_optimizers_runs_uav_stub_end_to_end(tmp_path, optimi
 
 def test_same_command_same_history_whatever_the_executor(tmp_path):
     common = ["system=uav_stub", "budget=48", "seed=3", "tracking=none"]
-    variants = [[], [], ["executor=serial"], ["executor.processes=1"], ["executor.processes=2"]]
+    # The same command twice, and serially: test_run.py compares the executors in-process.
+    variants = [[], [], ["executor=serial"]]
     histories = []
     for i, extra in enumerate(variants):
         workdir = tmp_path / str(i)
@@ -101,11 +102,18 @@ def test_freezing_a_subspace_from_the_command_line(tmp_path):
 )
 def test_bad_input_gives_one_line_naming_the_choices(tmp_path, args, message):
     done = mdopt(tmp_path, *args)
-    assert done.returncode != 0
+    assert done.returncode == 2
     assert "Traceback" not in done.stderr + done.stdout
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("mdopt: error: ") and message in lines[0], done.stderr
     assert not run_dirs(tmp_path)  # nothing ran
+
+
+def test_an_unknown_plugin_in_mdopt_plugins_gives_one_line(tmp_path):
+    done = mdopt(tmp_path, "system=uav_stub", MDOPT_PLUGINS="uav_stub,typo")
+    assert done.returncode == 2 and done.stderr.strip().splitlines() == [
+        "mdopt: error: unknown plugin 'typo' in MDOPT_PLUGINS; installed plugins: racecar, uav_stub"
+    ]
 
 
 def test_help_lists_systems_optimizers_and_groups(tmp_path):

@@ -23,6 +23,8 @@ from mlflow.tracking import MlflowClient
 from support import MARK, marked, rows_in, run_dir
 from support import history_without_times as history
 
+pytestmark = pytest.mark.e2e  # runs killed and resumed in subprocesses
+
 MDOPT = str(Path(sys.executable).with_name("mdopt"))
 BUDGET, WORKERS = 400, 8
 GENERATIONS = BUDGET // WORKERS

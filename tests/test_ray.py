@@ -28,6 +28,8 @@ from mdopt.run import run
 from support import MARK, marked, rows_in, run_dir
 from support import history_without_times as history
 
+pytestmark = pytest.mark.e2e  # real Ray instances
+
 MDOPT = str(Path(sys.executable).with_name("mdopt"))
 _SCRIPT_CLUSTER = """
 import sys, ray

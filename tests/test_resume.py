@@ -56,6 +56,7 @@ def test_slow_checkpoints_are_spaced_out_to_a_small_share_of_the_time(tmp_path):
     assert saved == [8, 8, 8]  # each save took >= 0.05 s, so the next waits >= 0.05 / MAX_SHARE
 
 
+@pytest.mark.e2e  # interrupted and resumed, with MLflow
 def test_ctrl_c_stops_after_the_generation_and_resume_matches_an_uninterrupted_run(tmp_path, make_config):
     mlflow = {"name": "mlflow", "uri": None, "experiment": None}
     reference = run(make_config(budget=48), tmp_path / "reference")

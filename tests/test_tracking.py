@@ -58,7 +58,8 @@ def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(t
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     tracker = mlflow_tracker.MlflowTracker(uri, artifact_root=tmp_path / "mlruns")
     tracker.start(RunInfo(experiment="offload", run_name="r", params={}, tags={}))
-    for generation in range(300):
+    generations = 60  # a batch each, all but the first through the writer process
+    for generation in range(generations):
         stats = GenerationStats(generation, 8 * (generation + 1), 1.0 / (generation + 1), 2.0, 0.5, 1.0, 8, 0, 0,
                                 math.nan, 0.0)
         tracker.on_generation(GenerationReport(stats, (), None, False), None)  # type: ignore[arg-type]
@@ -66,6 +67,6 @@ def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(t
     tracker.finish("FINISHED")
     client = MlflowClient(tracking_uri=uri)
     best = client.get_metric_history(tracker.run_id, "best")
-    assert sorted(m.step for m in best) == list(range(300))
-    assert {m.step: m.value for m in best}[299] == 1.0 / 300
+    assert sorted(m.step for m in best) == list(range(generations))
+    assert {m.step: m.value for m in best}[generations - 1] == 1.0 / generations
     assert client.get_run(tracker.run_id).info.status == "FINISHED"

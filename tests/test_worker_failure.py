@@ -25,6 +25,8 @@ from support import MARK, marked
 from support import history_rows as _rows
 from support import history_without_times as _without_times
 
+pytestmark = pytest.mark.e2e  # workers killed mid-run, on local processes and Ray
+
 BUDGET = 64
 
 

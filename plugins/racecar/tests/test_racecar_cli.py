@@ -12,6 +12,8 @@ import pytest
 import yaml
 from mlflow.tracking import MlflowClient
 
+pytestmark = pytest.mark.e2e  # the mdopt command in subprocesses
+
 MDOPT = str(Path(sys.executable).with_name("mdopt"))
 
 
