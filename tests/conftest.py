@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from typing import Any
 
 import pytest
 
-from mdopt import register_plugin
+from mdopt import System, register_plugin
 from mdopt.testing import QuadraticEvaluator, quadratic_system
 
 PARAMS = {
@@ -23,7 +24,7 @@ class _Plugin:
     from mdopt import hookimpl
 
     @hookimpl
-    def register_systems(self, register: Any) -> None:
+    def register_systems(self, register: Callable[[System], None]) -> None:
         register(quadratic_system("quadratic"))
         register(quadratic_system("flaky", QuadraticEvaluator(raise_on=frozenset({3}), nan_on=frozenset({5}))))
         register(quadratic_system("bounded", QuadraticEvaluator(infeasible_above=0.8)))

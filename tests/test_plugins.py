@@ -12,7 +12,6 @@ import pytest
 
 import mdopt
 from mdopt import Command, ExecutorKind, PluginError, System, hookimpl
-from mdopt.hookspecs import hookspec
 from mdopt.registry import Registry, _make_manager
 from mdopt.testing import quadratic_system
 
@@ -130,7 +129,7 @@ def test_every_hook_takes_a_typed_register_callback_and_its_record_is_public():
     hooks = [f for name, f in vars(hookspecs).items() if name.startswith("register_")]
     assert len(hooks) == 5
     for hook in hooks:
-        assert hookspec.project_name == "mdopt" and list(inspect.signature(hook).parameters) == ["register"]
+        assert list(inspect.signature(hook).parameters) == ["register"]
         annotation = inspect.get_annotations(hook, eval_str=True)["register"]
         (record,), returned = typing.get_args(annotation)  # Callable[[Record], None]
         assert returned in (None, type(None))

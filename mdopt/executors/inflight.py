@@ -24,6 +24,7 @@ from ..system import Candidate, Outcome
 from .base import Executor
 
 DEPTH = 2  # candidates a worker holds at once: the one it evaluates, and the next, so it never waits for the head
+MAX_RETRIES = 2  # times a candidate whose worker died is tried again before it is recorded as failed
 
 
 class InFlight:

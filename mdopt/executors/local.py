@@ -26,10 +26,11 @@ from ..errors import ConfigError, EvaluationError
 from ..evaluation import evaluate_safely
 from ..system import EvaluatorFactory
 from ..threads import one_native_thread
-from .inflight import DEPTH, PooledExecutor
+from .inflight import DEPTH, MAX_RETRIES, PooledExecutor
 from .settings import available_cpus, positive
 
 _START_TIMEOUT = 300.0  # seconds a new worker may take to import and build its evaluator
+START_METHOD = "spawn"  # a fresh interpreter per worker: no state forked from the head
 
 
 def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> None:
@@ -70,8 +71,8 @@ class LocalExecutor(PooledExecutor):
     label = "local"
 
     def __init__(
-        self, processes: int, *, eval_timeout: float | None = None, max_retries: int = 2,
-        start_method: str = "spawn",
+        self, processes: int, *, eval_timeout: float | None = None, max_retries: int = MAX_RETRIES,
+        start_method: str = START_METHOD,
     ) -> None:
         if processes < 1:
             raise ConfigError(f"executor.processes must be at least 1, got {processes}")
@@ -215,5 +216,5 @@ def build(settings: Mapping[str, Any], num_workers: int) -> LocalExecutor:
     return LocalExecutor(
         min(processes or available_cpus(), num_workers),
         eval_timeout=positive(settings, "eval_timeout"),
-        start_method=str(settings.get("start_method", "spawn")),
+        start_method=str(settings.get("start_method", START_METHOD)),
     )

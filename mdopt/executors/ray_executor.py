@@ -23,7 +23,7 @@ from typing import Any
 
 from ..errors import ConfigError, EvaluationError
 from ..system import Candidate, EvaluatorFactory, Outcome
-from .inflight import DEPTH, PooledExecutor
+from .inflight import DEPTH, MAX_RETRIES, PooledExecutor
 from .settings import available_cpus, positive
 
 _START_TIMEOUT = 300.0
@@ -60,7 +60,7 @@ class RayExecutor(PooledExecutor):
 
     def __init__(
         self, max_actors: int, *, address: str | None = None, num_cpus: int | None = None,
-        eval_timeout: float | None = None, max_retries: int = 2,
+        eval_timeout: float | None = None, max_retries: int = MAX_RETRIES,
     ) -> None:
         if max_actors < 1:
             raise ConfigError(f"the Ray executor needs at least one actor, got {max_actors}")
