@@ -7,8 +7,6 @@ The names below are the whole public API: a plugin imports nothing else from mdo
 tests may use :mod:`mdopt.testing` too). Every other module is internal.
 """
 
-__version__ = "0.1.0"
-
 from .errors import (
     ConfigError,
     EvaluationError,
@@ -19,6 +17,7 @@ from .errors import (
     SpaceError,
     UnknownNameError,
 )
+from .cli import compose_config
 from .executors.base import Executor
 from .executors.inflight import PooledExecutor
 from .hookspecs import hookimpl
@@ -30,6 +29,7 @@ from .registry import register_plugin
 from .space import Params, SearchSpace
 from .system import BestResult, Candidate, Evaluator, EvaluatorFactory, Outcome, System, SystemSetup
 from .tracking.base import RunInfo, Tracker
+from .version import __version__
 
 __all__ = [
     "BestResult",
@@ -66,6 +66,8 @@ __all__ = [
     "Tracker",
     "TrackerKind",
     "UnknownNameError",
+    "__version__",
+    "compose_config",
     "hookimpl",
     "register_plugin",
 ]

@@ -136,24 +136,44 @@ def _job_key(config: Mapping[str, Any]) -> str:
     return json.dumps(config, sort_keys=True, default=str)
 
 
-def validate(overrides: list[str], multirun: bool) -> int:
-    """Compose and prepare every job, keeping each for its run; raise ConfigError explaining the first bad one."""
-    from hydra import compose, initialize_config_module
+def _compose(overrides: Sequence[str]) -> dict[str, Any]:
+    """One job's config as plain containers; inside ``initialize_config_module``."""
+    from hydra import compose
     from hydra.errors import HydraException
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        cfg = compose(config_name=CONFIG_NAME, overrides=list(overrides))
+        return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+    except (HydraException, OmegaConfBaseException) as error:
+        raise ConfigError(_explain(error, overrides)) from None
+
+
+def compose_config(overrides: Sequence[str]) -> dict[str, Any]:
+    """The run config ``mdopt OVERRIDES...`` would run, as plain containers, for a plugin's command.
+
+    A bad override raises :class:`~mdopt.ConfigError` with the one-line explanation the
+    command gives (the unknown option and the valid ones).
+    """
+    from hydra import initialize_config_module
+
+    register_search_path()
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        return _compose(overrides)
+
+
+def validate(overrides: list[str], multirun: bool) -> int:
+    """Compose and prepare every job, keeping each for its run; raise ConfigError explaining the first bad one."""
+    from hydra import initialize_config_module
 
     from .run import prepare
 
     jobs = _jobs(overrides, multirun)
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
         for job in jobs:
-            try:
-                cfg = compose(config_name=CONFIG_NAME, overrides=job)
-                config = OmegaConf.to_container(cfg, resolve=True)
-            except (HydraException, OmegaConfBaseException) as error:
-                raise ConfigError(_explain(error, job)) from None
-            _PREPARED[_job_key(config)] = prepare(config)  # type: ignore[arg-type]
+            config = _compose(job)
+            _PREPARED[_job_key(config)] = prepare(config)
     return len(jobs)
 
 

@@ -40,6 +40,7 @@ from .stats import GenerationStats
 from .system import BestResult, System, SystemSetup
 from .threads import one_native_thread
 from .tracking.base import RunInfo, Tracker
+from .version import __version__
 
 CONFIG = "config.yaml"
 CONVERGENCE = "convergence.png"
@@ -246,8 +247,6 @@ def _load_checkpoint(run_dir: Path, expected: dict[str, Any]) -> Checkpoint:
 def _run_info(
     prepared: Prepared, public: dict[str, Any], run_dir: Path, launch_dir: Path, previous: Checkpoint | None
 ) -> RunInfo:
-    from . import __version__
-
     name, settings = prepared.system.name, prepared.settings
     tags = {
         "system": name, "optimizer": prepared.spec.name, "seed": str(settings.seed),

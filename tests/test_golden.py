@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from mdopt.cli import CONFIG_MODULE, CONFIG_NAME, register_search_path
+from mdopt import compose_config
 from mdopt.run import run
 from support import history_without_times
 
@@ -31,19 +31,10 @@ RUNS = {
 }
 
 
-def _compose(overrides: list[str]) -> dict:
-    from hydra import compose, initialize_config_module
-    from omegaconf import OmegaConf
-
-    register_search_path()
-    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        return OmegaConf.to_container(compose(config_name=CONFIG_NAME, overrides=overrides), resolve=True)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RUNS))
 def test_history_matches_the_golden_file(tmp_path, name):
-    run(_compose(RUNS[name]), tmp_path / "run")
+    run(compose_config(RUNS[name]), tmp_path / "run")
     rows = history_without_times(tmp_path / "run")
     golden = GOLDEN / f"{name}.csv"
     if REGENERATE:

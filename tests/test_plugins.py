@@ -158,3 +158,10 @@ def _public_names(path: Path) -> Iterator[str]:
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module == "mdopt":
             yield from (alias.name for alias in node.names)
+
+
+def test_a_plugin_command_composes_a_run_config_as_the_command_does():
+    config = mdopt.compose_config(["system=uav_stub", "budget=5", "optimizer=pso"])
+    assert config["budget"] == 5 and config["optimizer"]["name"] == "PSO" and config["system"]["name"] == "uav_stub"
+    with pytest.raises(mdopt.ConfigError, match=r"^unknown system 'nope'; choose one of: racecar, uav_stub$"):
+        mdopt.compose_config(["system=nope"])

@@ -32,7 +32,7 @@ from numbers import Integral, Real
 import numpy as np
 from scipy import sparse
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .track import Track
 from .vehicle import VehicleParams

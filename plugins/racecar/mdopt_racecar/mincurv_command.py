@@ -20,7 +20,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from mdopt import ConfigError, MdoptError
+from mdopt import ConfigError, MdoptError, compose_config
 
 from .mincurv import MinCurvResult, MinCurvSettings, QPStep, optimise
 from .mincurv_outputs import CSV, GAINS, PICTURE, YAML, RunGains, draw, lap_time, read_run_gains, table_rows
@@ -42,24 +42,10 @@ _OPTIONS = {"width": float, "margin": float, "kappa_max": float, "step": float, 
 
 def compose(overrides: list[str]) -> dict[str, Any]:
     """The race car's config with LQR, composed from ``overrides`` as ``mdopt`` composes a run's."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_module
-    from hydra.errors import HydraException
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
-    from mdopt.cli import CONFIG_MODULE, CONFIG_NAME, _explain, register_search_path
-
     chosen = [o for o in overrides if o.split("=")[0].lstrip("+~") in ("system", "controller")]
     if chosen:
         raise ConfigError(f"{chosen[0]!r}: racecar-mincurv always uses system=racecar and controller=lqr")
-    register_search_path()
-    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        try:
-            cfg = hydra_compose(config_name=CONFIG_NAME, overrides=["system=racecar", "controller=lqr", *overrides])
-            return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
-        except (HydraException, OmegaConfBaseException) as error:
-            raise ConfigError(_explain(error, overrides)) from None
+    return compose_config(["system=racecar", "controller=lqr", *overrides])
 
 
 def friction_params(config: dict[str, Any]) -> SpeedParams:
