@@ -1,6 +1,6 @@
 """What a plugin registers: one frozen record per kind, handed to a hook's ``register`` callback.
 
-A :class:`~mdopt.system.System` is the fourth kind; it lives with the rest of the system
+A :class:`~mdopt.system.System` is the fifth kind; it lives with the rest of the system
 contract in :mod:`mdopt.system`. Each ``build`` is called once per run, on the head node.
 """
 
@@ -37,7 +37,7 @@ class ExecutorKind:
     """A way to run evaluations (``executor=NAME``).
 
     ``build(settings, num_workers)`` makes an executor from the ``executor`` config group
-    (checking its own keys) for generations of ``num_workers`` candidates.
+    (checking the values it reads) for generations of ``num_workers`` candidates.
     """
 
     name: str
