@@ -14,15 +14,24 @@ max_failure_rate: 0.5    # stop if more than this fraction of a generation's eva
 progress: auto           # auto (a live line on a terminal, log lines otherwise), live, plain, none
 checkpoint_interval: 1.0 # seconds between checkpoints (0: after every generation); one is always written at the end
 resume: null             # a run directory to continue from its checkpoint
+experiment: null         # set by +experiment=NAME (conf/experiment/): its name and the paper's figures
 
 space:
   freeze: []             # subspaces held at their initial values, e.g. space.freeze=[physical,decision]
 
 hydra:
-  job:
-    chdir: false         # stay in the launch directory, where mlflow.db lives
   run:
     dir: outputs/${system.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
     dir: multirun/${system.name}/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+    subdir: ${hydra.job.num}_${mdopt_slug:${hydra.job.override_dirname}}  # one shell word: no =, comma or [
+  job:
+    chdir: false         # stay in the launch directory, where mlflow.db lives
+    config:
+      override_dirname:
+        kv_sep: "-"
+        item_sep: _
+        exclude_keys: [experiment, resume, system, executor, progress, tracking, checkpoint_interval]
+  callbacks:
+    sweep_parent_run:    # an MLflow parent run for a tracked sweep (mdopt/sweep.py)
+      _target_: mdopt.sweep.SweepParentRun

@@ -25,6 +25,7 @@ from .loop import GenerationReport
 from .optimizers.base import Optimizer, OptimizerSpec
 from .parameters import Choice, Float, FloatVector, Integer, Parameter, Subspace
 from .records import Command, ExecutorKind, OptimizerBackend, TrackerKind
+from .report.records import GroupBest
 from .registry import register_plugin
 from .space import Params, SearchSpace
 from .system import BestResult, Candidate, Evaluator, EvaluatorFactory, Outcome, System, SystemSetup
@@ -45,6 +46,7 @@ __all__ = [
     "Float",
     "FloatVector",
     "GenerationReport",
+    "GroupBest",
     "Integer",
     "MdoptError",
     "Optimizer",

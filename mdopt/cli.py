@@ -115,13 +115,33 @@ def _setting_hint(key: str, overrides: Sequence[str]) -> str:
     return ""
 
 
+def _sweep_params(parsed: list[Any]) -> list[str]:
+    """The sweep an experiment config declares (``hydra.sweeper.params``) as overrides, to go
+    before the command line's own, which win, as in Hydra's basic sweeper."""
+    from hydra import compose
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    single = [o.input_line for o in parsed if not o.is_sweep_override()]
+    try:
+        cfg = compose(config_name=CONFIG_NAME, overrides=single, return_hydra_config=True)
+    except (HydraException, OmegaConfBaseException) as error:
+        raise ConfigError(_explain(error, single)) from None
+    params = OmegaConf.select(cfg, "hydra.sweeper.params", default=None) or {}
+    return [f"{key}={value}" for key, value in params.items()]
+
+
 def _jobs(overrides: list[str], multirun: bool) -> list[list[str]]:
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import OverrideParseException
 
+    parser = OverridesParser.create()
     try:
-        parsed = OverridesParser.create().parse_overrides(overrides)
+        parsed = parser.parse_overrides(overrides)
+        if multirun:
+            parsed = parser.parse_overrides(_sweep_params(parsed)) + parsed
     except OverrideParseException as error:
         raise ConfigError(f"cannot read override: {str(error).splitlines()[0]}") from None
     sweeps = [o.input_line for o in parsed if o.is_sweep_override()]
@@ -169,8 +189,8 @@ def validate(overrides: list[str], multirun: bool) -> int:
 
     from .run import prepare
 
-    jobs = _jobs(overrides, multirun)
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        jobs = _jobs(overrides, multirun)
         for job in jobs:
             config = _compose(job)
             _PREPARED[_job_key(config)] = prepare(config)
@@ -252,8 +272,11 @@ def _task(cfg: Any) -> float | None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
+    from .sweep import register_resolvers
+
     arguments = list(sys.argv[1:] if argv is None else argv)
     register_search_path()
+    register_resolvers()
     try:
         if arguments and arguments[0] in ("-h", "--help"):
             print(help_text())

@@ -37,6 +37,7 @@ from .registry import registry
 from .settings import RunSettings
 from .space import SearchSpace
 from .stats import GenerationStats
+from .sweep import parent_run_id
 from .system import BestResult, System, SystemSetup
 from .threads import one_native_thread
 from .tracking.base import RunInfo, Tracker
@@ -256,6 +257,11 @@ def _run_info(
     commit = git_commit(launch_dir)
     if commit:
         tags["mlflow.source.git.commit"] = commit
+    if settings.experiment_name:
+        tags["experiment"] = settings.experiment_name
+    parent = parent_run_id(run_dir)
+    if parent:
+        tags["mlflow.parentRunId"] = parent
     return RunInfo(
         experiment=str(public["tracking"].get("experiment") or name),
         run_name=run_dir.name,

@@ -41,6 +41,8 @@ class RunSettings:
     resume: str | None = None
     #: Subspaces held at their initial values (``space.freeze``).
     freeze: tuple[str, ...] = ()
+    #: The experiment a run belongs to (``+experiment=NAME``): its name and the paper's figures.
+    experiment: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         for name in ("budget", "num_workers"):
@@ -60,6 +62,12 @@ class RunSettings:
             raise ConfigError(f"checkpoint_interval must be a number of seconds >= 0, got {interval!r}")
         if self.resume is not None and not isinstance(self.resume, str):
             raise ConfigError(f"resume must be a run directory or null, got {self.resume!r}")
+        if self.experiment is not None and not (isinstance(self.experiment, Mapping) and self.experiment.get("name")):
+            raise ConfigError(f"experiment must be a table with a name, or null, got {self.experiment!r}")
+
+    @property
+    def experiment_name(self) -> str | None:
+        return str(self.experiment["name"]) if self.experiment else None
 
     @classmethod
     def keys(cls) -> frozenset[str]:

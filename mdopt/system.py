@@ -9,7 +9,7 @@ every :class:`Candidate` it receives into an :class:`Outcome` with ``evaluate``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -113,9 +113,13 @@ class System:
     read its own groups, ``track`` say) and returns a :class:`SystemSetup`. ``config_package``
     names the package holding the plugin's Hydra config groups (``system/<name>.yaml`` and
     any of its own), added to Hydra's search path as ``pkg://<config_package>``.
+    ``report_figures``, if given, is called by ``mdopt report`` with each group's best
+    (a sequence of :class:`mdopt.GroupBest`) and the report's directory, and returns the
+    paths of the figures it drew there.
     """
 
     name: str
     summary: str
     setup: Callable[[Mapping[str, Any]], SystemSetup]
     config_package: str | None = None
+    report_figures: Callable[[Sequence[Any], str], list[str]] | None = None

@@ -1,0 +1,45 @@
+"""``mdopt report PATH... [--out DIR]``: the command line of :func:`mdopt.report.build.report`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..errors import MdoptError
+from .runs import MLFLOW_PREFIX
+
+EXIT_USAGE = 2
+
+
+def default_out(source: str) -> Path:
+    """``PATH/report`` for a directory; ``report-EXPERIMENT`` in the current directory for MLflow."""
+    if source.startswith(MLFLOW_PREFIX):
+        return Path(f"report-{source[len(MLFLOW_PREFIX):]}")
+    return Path(source) / "report"
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="mdopt report",
+        description="Tables and figures comparing runs, grouped by what differs between their configs.",
+    )
+    parser.add_argument("paths", nargs="+", metavar="PATH",
+                        help="a sweep directory, run directories, or mlflow:EXPERIMENT")
+    parser.add_argument("--out", type=Path, default=None, help="where to write (default: the first PATH/report)")
+    parser.add_argument("--tracking-uri", default=None,
+                        help="the MLflow store for mlflow:EXPERIMENT (default: $MLFLOW_TRACKING_URI, "
+                             "else sqlite:///mlflow.db here)")
+    args = parser.parse_args(argv)
+    from .build import MARKDOWN, report
+
+    try:
+        done = report(args.paths, args.out or default_out(args.paths[0]), args.tracking_uri)
+    except MdoptError as error:
+        print(f"mdopt report: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    print(f"mdopt report: {sum(len(g.runs) for g in done.groups)} runs in {len(done.groups)} groups; "
+          f"{done.out_dir / MARKDOWN}")
+    if done.logged_to:
+        print(f"  logged to MLflow run {done.logged_to}")
+    return 0

@@ -1,0 +1,143 @@
+"""Finished or interrupted runs read back for a report: from run or sweep directories, or MLflow.
+
+A run directory is one with ``config.yaml`` and ``history.csv``; a sweep directory holds
+several. ``mlflow:EXPERIMENT`` downloads each run's files from the tracking store into the
+report's directory and reads them the same way.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..errors import ConfigError
+from ..outputs import BEST, HISTORY
+from ..sweep import read_sweep
+
+CONFIG = "config.yaml"
+MLFLOW_PREFIX = "mlflow:"
+_REPORT_DIR = "report"
+
+
+@dataclass(frozen=True)
+class History:
+    """A run's ``history.csv``: one entry per evaluation, in evaluation order."""
+
+    generation: np.ndarray
+    objective: np.ndarray
+    feasible: np.ndarray
+    #: Every column by name, as text (parameters included), for what the fixed fields leave out.
+    columns: Mapping[str, Sequence[str]]
+
+    def __len__(self) -> int:
+        return int(self.generation.size)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run: where it came from, its resolved config, its history and best candidate."""
+
+    name: str
+    source: str
+    config: Mapping[str, Any]
+    history: History
+    best: Mapping[str, Any]
+    #: Seconds from start to end of the run (MLflow's times, or its files' modification times).
+    wall_time: float
+    #: The MLflow run of the sweep it belongs to, if any.
+    parent_run: str | None
+    tracking_uri: str | None
+
+    @property
+    def system(self) -> str:
+        return str((self.config.get("system") or {}).get("name"))
+
+    @property
+    def seed(self) -> Any:
+        return self.config.get("seed")
+
+
+def read_history(path: Path) -> History:
+    with open(path, newline="", encoding="utf-8") as handle:
+        rows = list(csv.reader(handle))
+    if not rows:
+        raise ConfigError(f"{path} is empty")
+    header, body = rows[0], rows[1:]
+    columns = {name: [row[i] for row in body] for i, name in enumerate(header)}
+    for needed in ("generation", "objective", "feasible"):
+        if needed not in columns:
+            raise ConfigError(f"{path} has no column {needed!r}; is it an mdopt history?")
+    return History(
+        generation=np.array([int(v) for v in columns["generation"]], dtype=int),
+        objective=np.array([float(v) if v else math.nan for v in columns["objective"]], dtype=float),
+        feasible=np.array([v == "true" for v in columns["feasible"]], dtype=bool),
+        columns=columns,
+    )
+
+
+def _yaml(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        return {}
+    document = yaml.safe_load(path.read_text(encoding="utf-8"))
+    return document if isinstance(document, dict) else {}
+
+
+def read_run_dir(directory: Path, wall_time: float | None = None, parent_run: str | None = None,
+                 tracking_uri: str | None = None, name: str | None = None) -> Run:
+    """A run from its directory; ``wall_time`` defaults to the files' modification times."""
+    history_path, config_path = directory / HISTORY, directory / CONFIG
+    if wall_time is None:
+        wall_time = max(history_path.stat().st_mtime - config_path.stat().st_mtime, 0.0)
+    if parent_run is None:
+        sweep = read_sweep(directory.parent) or {}
+        parent_run, tracking_uri = sweep.get("parent_run_id"), sweep.get("tracking_uri")
+    return Run(
+        name=name or directory.name, source=str(directory), config=_yaml(config_path),
+        history=read_history(history_path), best=_yaml(directory / BEST), wall_time=float(wall_time),
+        parent_run=parent_run, tracking_uri=tracking_uri,
+    )
+
+
+def _is_run_dir(path: Path) -> bool:
+    return (path / HISTORY).is_file() and (path / CONFIG).is_file()
+
+
+def run_dirs(path: Path) -> list[Path]:
+    """``path`` itself if it is a run directory, else every run directory below it, sorted."""
+    if _is_run_dir(path):
+        return [path]
+    found = [h.parent for h in path.rglob(HISTORY) if _is_run_dir(h.parent) and _REPORT_DIR not in h.parts]
+    return sorted(found, key=lambda p: (len(p.parts), _natural(str(p))))
+
+
+def _natural(text: str) -> list[Any]:
+    """Sort key that puts ``2_x`` before ``10_x``."""
+    import re
+
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", text)]
+
+
+def load(sources: Iterable[str], download_dir: Path, tracking_uri: str | None = None) -> list[Run]:
+    """Every run the sources name; ConfigError if a source does not exist or none holds a run."""
+    runs: list[Run] = []
+    for source in sources:
+        if source.startswith(MLFLOW_PREFIX):
+            from .mlflow_runs import load_experiment
+
+            runs.extend(load_experiment(source[len(MLFLOW_PREFIX):], download_dir, tracking_uri))
+            continue
+        path = Path(source)
+        if not path.exists():
+            raise ConfigError(f"{source} does not exist; give run or sweep directories, or mlflow:EXPERIMENT")
+        found = run_dirs(path)
+        if not found:
+            raise ConfigError(f"no runs found in {source} (no directory with {CONFIG} and {HISTORY})")
+        runs.extend(read_run_dir(d) for d in found)
+    return runs
