@@ -67,9 +67,12 @@ def test_a_sweep_lands_in_one_experiment(tmp_path):
     assert done.returncode == 0, done.stderr
     assert len(run_dirs(tmp_path)) == 2
     (experiment,) = [e for e in client(tmp_path).search_experiments() if e.name == "uav_stub"]
-    runs = client(tmp_path).search_runs([experiment.experiment_id])
+    found = client(tmp_path).search_runs([experiment.experiment_id])
+    (parent,) = [r for r in found if r.data.tags.get("mdopt.role") == "sweep"]
+    runs = [r for r in found if r is not parent]
     assert sorted(r.data.tags["optimizer"] for r in runs) == ["CMA", "PSO"]
-    assert all(r.info.status == "FINISHED" for r in runs)
+    assert all(r.data.tags["mlflow.parentRunId"] == parent.info.run_id for r in runs)  # nested under the sweep
+    assert all(r.info.status == "FINISHED" for r in found)
 
 
 def test_freezing_a_subspace_from_the_command_line(tmp_path):

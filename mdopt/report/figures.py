@@ -7,6 +7,7 @@ over seeds as a band. The x axis counts evaluations, so different population siz
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from itertools import cycle
 from pathlib import Path
@@ -34,13 +35,15 @@ def _stack(runs: Sequence[Series], field: Callable[[Series], np.ndarray]) -> tup
     return runs[0].evaluations[:length], np.vstack([field(r)[:length] for r in runs])
 
 
-def _band(axes, x, values, colour, style, label):  # type: ignore[no-untyped-def]
-    import warnings
-
+def _over_seeds(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Median, min and max over the runs (rows); NaN where no run has a value."""
     with warnings.catch_warnings():  # a generation without a feasible candidate in every seed
         warnings.simplefilter("ignore", RuntimeWarning)
-        median = np.nanmedian(values, axis=0)
-        low, high = np.nanmin(values, axis=0), np.nanmax(values, axis=0)
+        return np.nanmedian(values, axis=0), np.nanmin(values, axis=0), np.nanmax(values, axis=0)
+
+
+def _band(axes, x, values, colour, style, label):  # type: ignore[no-untyped-def]
+    median, low, high = _over_seeds(values)
     if values.shape[0] > 1:
         axes.fill_between(x, low, high, color=colour, alpha=0.18, lw=0)
     axes.plot(x, median, color=colour, ls=style, lw=1.6, label=label)
@@ -63,7 +66,9 @@ def _finish(plt, figure, axes, path: Path, title: str) -> Path:  # type: ignore[
     figure.legend(handles, labels, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8, ncols=columns,
                   title="median over seeds; band: their range", title_fontsize=8, frameon=False)
     figure.suptitle(title, fontsize=11)
-    figure.tight_layout()
+    # Fixed margins, and the legend outside them: "tight" saving finds the box in one extra
+    # pass, where tight_layout would take several (layout is most of a report's time).
+    figure.subplots_adjust(left=0.08 if len(axes) > 1 else 0.11, right=0.98, bottom=0.12, top=0.86, wspace=0.22)
     figure.savefig(path, bbox_inches="tight")
     plt.close(figure)
     return path
@@ -77,11 +82,7 @@ def convergence(groups: Sequence[tuple[str, Sequence[Series]]], path: Path, ylab
         _band(best_axes, x, best, colour, style, label)
         x, mean = _stack(runs, lambda s: s.mean)
         _, std = _stack(runs, lambda s: s.std)
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            centre, spread = np.nanmedian(mean, axis=0), np.nanmedian(std, axis=0)
+        centre, spread = _over_seeds(mean)[0], _over_seeds(std)[0]
         mean_axes.fill_between(x, centre - spread, centre + spread, color=colour, alpha=0.15, lw=0)
         mean_axes.plot(x, centre, color=colour, ls=style, lw=1.2)
     best_axes.set_title("best so far", fontsize=10)
@@ -102,7 +103,7 @@ def covariance_norm(groups: Sequence[tuple[str, Sequence[Series]]], path: Path) 
     axes.set_yscale("log")
     axes.set_xlabel("evaluations")
     axes.set_ylabel("‖covariance‖ of the generation (normalised space)")
-    axes.grid(alpha=0.3, which="both")
+    axes.grid(alpha=0.3)
     return _finish(plt, figure, [axes], path, "Convergence of the population")
 
 

@@ -15,7 +15,8 @@ from ..run import flatten as flat
 from .runs import Run
 
 #: Keys (or key prefixes, ending in a dot) that never make runs different settings.
-IGNORED = ("seed", "resume", "progress", "checkpoint_interval", "hydra.", "tracking.", "executor.", "experiment.")
+IGNORED = ("seed", "resume", "progress", "checkpoint_interval", "experiment", "hydra.", "tracking.", "executor.",
+           "experiment.")
 
 
 @dataclass(frozen=True)
@@ -46,11 +47,21 @@ def _shown(key: str) -> str:
     return key[: -len(".name")] if key.endswith(".name") else key
 
 
+def _implied(key: str, differing: Sequence[str], flats: Sequence[Mapping[str, str]]) -> bool:
+    """Whether ``key``, missing from some runs, comes with a choice another differing key of its
+    section names (``controller.params.k`` comes with ``controller.name=stanley``)."""
+    if all(key in f for f in flats):
+        return False
+    section = key.split(".")[0]
+    return any(k != key and k.split(".")[0] == section and all(k in f for f in flats) for k in differing)
+
+
 def group_runs(runs: Sequence[Run]) -> list[Group]:
     """Groups in the order their first run came, each with the settings that differ."""
     flats = [flat(r.config) for r in runs]
     keys = sorted({k for f in flats for k in f if not _ignored(k)})
     differing = [k for k in keys if len({f.get(k) for f in flats}) > 1]
+    differing = [k for k in differing if not _implied(k, differing, flats)]
     grouped: dict[tuple[str | None, ...], list[int]] = {}
     for i, f in enumerate(flats):
         grouped.setdefault(tuple(f.get(k) for k in differing), []).append(i)

@@ -20,11 +20,18 @@ def _replay(argv: list[str]) -> int:
     return main(argv)
 
 
+def _report_figures(bests: Any, out_dir: str) -> list[str]:
+    from .report_figures import report_figures
+
+    return report_figures(bests, out_dir)
+
+
 RACECAR = System(
     name="racecar",
     summary="F1TENTH 1/10 race car: mass, CoG, race line, speeds, controller gains; time for 2 laps",
     setup=_setup,
     config_package="mdopt_racecar.conf",
+    report_figures=_report_figures,
 )
 
 
