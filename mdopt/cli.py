@@ -272,11 +272,8 @@ def _task(cfg: Any) -> float | None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    from .sweep import register_resolvers
-
     arguments = list(sys.argv[1:] if argv is None else argv)
     register_search_path()
-    register_resolvers()
     try:
         if arguments and arguments[0] in ("-h", "--help"):
             print(help_text())

@@ -11,9 +11,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from .space import Params, SearchSpace
+
+if TYPE_CHECKING:
+    from .report.records import GroupBest
 
 
 @dataclass(frozen=True)
@@ -122,4 +125,4 @@ class System:
     summary: str
     setup: Callable[[Mapping[str, Any]], SystemSetup]
     config_package: str | None = None
-    report_figures: Callable[[Sequence[Any], str], list[str]] | None = None
+    report_figures: Callable[[Sequence[GroupBest], str], list[str]] | None = None

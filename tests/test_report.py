@@ -137,6 +137,9 @@ def test_uav_stub_sweep_from_its_directory_and_from_mlflow(tmp_path):
     logged = {Path(a.path).name for a in client.list_artifacts(parent, "report")}
     assert {"report.md", "report.html", "convergence.png", "best_parameters.csv"} <= logged
     from_dirs = (sweep / "report" / "report.md").read_text()
+    some = sorted(p for p in sweep.iterdir() if (p / "history.csv").is_file())[:2]
+    done = mdopt(tmp_path, "report", *map(str, some), "--out", "some")
+    assert done.returncode == 0 and "logged to" not in done.stdout  # not the whole sweep: not its report
     done = mdopt(tmp_path, "report", "mlflow:uav_stub", "--out", "from_mlflow")
     assert done.returncode == 0, done.stderr
     from_mlflow = (tmp_path / "from_mlflow" / "report.md").read_text()

@@ -11,6 +11,9 @@ from hydra.plugins.search_path_plugin import SearchPathPlugin
 class MdoptSearchPathPlugin(SearchPathPlugin):
     def manipulate_search_path(self, search_path: ConfigSearchPath) -> None:
         from mdopt.registry import registry
+        from mdopt.sweep import register_resolvers
+
+        register_resolvers()  # mdopt's configs use its resolvers wherever Hydra loads them
 
         for package in registry().config_packages():
             search_path.append(provider=f"mdopt:{package}", path=f"pkg://{package}")

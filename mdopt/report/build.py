@@ -163,7 +163,8 @@ def _parameters_csv(groups: Sequence[Group], path: Path) -> Path:
 
 
 def _log_to_parent(runs: Sequence[Run], files: Sequence[Path]) -> str | None:
-    """Log the report to the sweep's MLflow parent run, when all the runs share one."""
+    """Log the report to the sweep's MLflow parent run, when the runs are that whole sweep
+    (a report of some of its jobs would replace the sweep's own report there)."""
     parents = {(r.parent_run, r.tracking_uri) for r in runs}
     if len(parents) != 1:
         return None
@@ -173,6 +174,10 @@ def _log_to_parent(runs: Sequence[Run], files: Sequence[Path]) -> str | None:
     from mlflow.tracking import MlflowClient
 
     client = MlflowClient(tracking_uri=uri)
+    experiment = client.get_run(parent).info.experiment_id
+    jobs = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")
+    if len(jobs) != len(runs):
+        return None
     for path in files:
         client.log_artifact(parent, str(path), artifact_path="report")
     return parent
