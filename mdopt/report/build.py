@@ -62,8 +62,8 @@ def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report
               "Norm of the covariance of each generation's candidates in the normalised space"),
         Image(figures.feasible_share(drawn, out_dir / figures.FEASIBLE), "Feasible share of each generation"),
     ]
-    bests = [GroupBest(g.label, r.config, _flat_params(r.best), float(r.best.get("objective", math.nan)))
-             for g in groups if (r := best_run(g)) is not None and r.best.get("params")]
+    bests = [GroupBest(g.label, r.config, _flat_params(r.best), float(r.best.get("objective", math.nan)), *style)
+             for g, style in zip(groups, figures.styles()) if (r := best_run(g)) is not None and r.best.get("params")]
     system = registry().system(system_name)
     if system.report_figures is not None and bests:
         pictures += [Image(Path(p), f"{system_name}: {Path(p).stem.replace('_', ' ')}")

@@ -47,8 +47,6 @@ def report_figures(bests: Sequence[GroupBest], out_dir: str) -> list[str]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from mdopt.report.figures import styles
-
     replays = [(best, *_replayed(best)) for best in bests]
     out = Path(out_dir)
     speeds = np.concatenate([r.trajectory.v for _, _, r in replays])
@@ -85,9 +83,9 @@ def report_figures(bests: Sequence[GroupBest], out_dir: str) -> list[str]:
     plt.close(figure)
 
     figure, panel = plt.subplots(figsize=(9, 4.2), dpi=110)
-    for (best, _, result), (colour, style) in zip(replays, styles()):
+    for best, _, result in replays:
         trajectory = result.trajectory
-        panel.plot(_distance(trajectory), np.degrees(trajectory.beta), color=colour, ls=style, lw=0.9,
+        panel.plot(_distance(trajectory), np.degrees(trajectory.beta), color=best.colour, ls=best.line_style, lw=0.9,
                    label=best.label)
     panel.set_xlabel("distance driven [m]")
     panel.set_ylabel("slip angle β [deg]")

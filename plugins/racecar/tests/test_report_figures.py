@@ -2,42 +2,38 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_module
-from omegaconf import OmegaConf
+import yaml
 
 from mdopt import GroupBest
-from mdopt.cli import register_search_path
-from mdopt.report.build import report
-from mdopt.run import run
 from mdopt_racecar.report_figures import SLIP, TRAJECTORIES, _replayed
 
+MDOPT = str(Path(sys.executable).with_name("mdopt"))
 
-def _config(controller: str) -> dict:
-    register_search_path()
-    with initialize_config_module(config_module="mdopt.conf", version_base="1.3"):
-        cfg = compose(config_name="config", overrides=[
-            "system=racecar", f"controller={controller}", "budget=12", "num_workers=6", "executor=serial",
-            "tracking=none", "progress=none", "seed=0"])
-    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+
+def mdopt(cwd: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([MDOPT, *args], cwd=cwd, capture_output=True, text=True, timeout=600)
 
 
 @pytest.mark.slow
 def test_report_draws_each_groups_best_trajectory_and_slip_angle(tmp_path):
-    results = [run(_config(c), tmp_path / "sweep" / f"{i}_controller-{c}") for i, c in
-               enumerate(("pure_pursuit", "lqr"))]
-    done = report([str(tmp_path / "sweep")], tmp_path / "out")
-    assert [g.label for g in done.groups] == ["controller=pure_pursuit", "controller=lqr"]
+    done = mdopt(tmp_path, "-m", "system=racecar", "controller=pure_pursuit,lqr", "budget=12", "num_workers=6",
+                 "executor=serial", "tracking=none", "progress=none", "hydra.sweep.dir=sweep")
+    assert done.returncode == 0, done.stderr
+    done = mdopt(tmp_path, "report", "sweep")
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "sweep" / "report"
     for name in (TRAJECTORIES, SLIP):
-        assert (tmp_path / "out" / name).read_bytes()[:4] == b"\x89PNG"
-        assert f"]({name})" in (tmp_path / "out" / "report.md").read_text()
-    assert (tmp_path / "out" / "report.html").read_text().count("data:image/png;base64,") == 5
-    from mdopt.report.analysis import best_run
-    from mdopt.report.build import _flat_params
-
-    for group, result in zip(done.groups, results):
-        best = best_run(group)
-        _, replayed = _replayed(GroupBest(group.label, best.config, _flat_params(best.best), 0.0))
-        assert replayed.total_time == pytest.approx(result.best.outcome.objective)  # the same car, driven again
+        assert (out / name).read_bytes()[:4] == b"\x89PNG"
+        assert f"]({name})" in (out / "report.md").read_text()
+    assert (out / "report.html").read_text().count("data:image/png;base64,") == 5
+    for job in sorted(p for p in (tmp_path / "sweep").iterdir() if (p / "best.yaml").is_file()):
+        best = yaml.safe_load((job / "best.yaml").read_text())
+        config = yaml.safe_load((job / "config.yaml").read_text())
+        params = {k: v for subspace in best["params"].values() for k, v in subspace.items()}
+        _, replayed = _replayed(GroupBest(job.name, config, params, best["objective"], "#000000", "-"))
+        assert replayed.total_time == pytest.approx(best["objective"])  # the same car, driven again
