@@ -222,7 +222,10 @@ def help_text() -> str:
         lines += ["", "executors:", *(f"  {n:<16} {e.summary}" for n, e in sorted(plugins.executors.items()))]
         lines += ["", "trackers (tracking=NAME):",
                   *(f"  {n:<16} {t.summary}" for n, t in sorted(plugins.trackers.items()))]
-        groups = [g for g in _all_groups() if g not in ("system", "optimizer", "executor", "tracking", "hydra")]
+        lines += ["", "experiments of the paper (mdopt -m +experiment=NAME; docs/analysis.md):",
+                  "  " + ", ".join(_group_options("experiment"))]
+        groups = [g for g in _all_groups()
+                  if g not in ("system", "optimizer", "executor", "tracking", "experiment", "hydra")]
         if groups:
             lines += ["", "other config groups (from plugins):",
                       *(f"  {g:<16} {', '.join(_group_options(g))}" for g in groups)]

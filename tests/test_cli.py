@@ -123,5 +123,5 @@ def test_help_lists_systems_optimizers_and_groups(tmp_path):
     done = mdopt(tmp_path, "--help")
     assert done.returncode == 0
     for word in ("racecar", "uav_stub", "cma", "twopointsde", "randomsearch", "local", "ray", "mlflow",
-                 "track", "spielberg", "controller", "lqr", "racecar-replay"):
+                 "track", "spielberg", "controller", "lqr", "racecar-replay", "report", "paper_popsize"):
         assert word in done.stdout, word

@@ -79,3 +79,9 @@ def test_an_experiment_runs_end_to_end_as_a_tagged_nested_sweep(tmp_path):
     assert all(r.data.tags["experiment"] == "paper_controllers" for r in found)
     assert all(r.data.tags["mlflow.parentRunId"] == parent.info.run_id for r in children)
     assert yaml.safe_load((sweep / "sweep.yaml").read_text())["parent_run_id"] == parent.info.run_id
+
+
+def test_an_unknown_experiment_is_one_line_naming_them(tmp_path):
+    done = subprocess.run([MDOPT, "-m", "+experiment=nope"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.strip().count("\n") == 0
+    assert "unknown experiment 'nope'; choose one of: paper_controllers, paper_optimizers" in done.stderr
