@@ -10,6 +10,7 @@ sweep's report to it.
 
 from __future__ import annotations
 
+import atexit
 import re
 from pathlib import Path
 from typing import Any
@@ -80,8 +81,13 @@ class SweepParentRun(Callback):
         document = {"experiment": experiment, "tracking_uri": tracker.uri, "parent_run_id": tracker.run_id}
         (sweep_dir / SWEEP_FILE).write_text(yaml.safe_dump(document, sort_keys=False), encoding="utf-8")
         self._tracker = tracker
+        # A job that fails or is interrupted exits the process without on_multirun_end.
+        atexit.register(self._close, "FAILED")
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
+        self._close("FINISHED")
+
+    def _close(self, status: str) -> None:
         if self._tracker is not None:
-            self._tracker.finish("FINISHED")
-            self._tracker = None
+            tracker, self._tracker = self._tracker, None
+            tracker.finish(status)

@@ -85,3 +85,16 @@ def test_an_unknown_experiment_is_one_line_naming_them(tmp_path):
     done = subprocess.run([MDOPT, "-m", "+experiment=nope"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and done.stderr.strip().count("\n") == 0
     assert "unknown experiment 'nope'; choose one of: paper_controllers, paper_optimizers" in done.stderr
+
+
+@pytest.mark.slow
+def test_a_failed_sweep_closes_its_parent_run_as_failed(tmp_path):
+    done = subprocess.run(
+        [MDOPT, "-m", "system=uav_stub", "budget=16", "num_workers=8", "progress=none", "executor.processes=1",
+         "executor.eval_timeout=0.0001", "seed=0,1", "hydra.sweep.dir=sweep"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300,
+    )
+    assert done.returncode == 1 and "above max_failure_rate" in done.stderr
+    parent = yaml.safe_load((tmp_path / "sweep" / "sweep.yaml").read_text())["parent_run_id"]
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    assert client.get_run(parent).info.status == "FAILED"
