@@ -77,7 +77,8 @@ def unit_points(run: Run, space: SearchSpace) -> np.ndarray:
     for parameter in space.parameters:
         names = parameter.columns()
         if len(names) > 1:  # a vector maps column-wise
-            blocks.append(parameter.unit(np.array([columns[n] for n in names], dtype=float).T))
+            values = np.array([np.fromiter(map(float, columns[n]), float, len(columns[n])) for n in names])
+            blocks.append(parameter.unit(values.T))
             continue
         cells = columns[names[0]]
         blocks.append(np.array([parameter.unit(_cell(parameter, c))[0] for c in cells], dtype=float)[:, None])

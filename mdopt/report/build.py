@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..registry import registry
+from ..threads import one_native_thread
 from . import figures
 from .analysis import WITHIN, Setups, Summary, best_run, series, summarise
 from .document import Block, Heading, Image, Paragraph, Table, html_page, markdown
@@ -54,7 +55,8 @@ def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report
     summaries = [summarise(g) for g in groups]
     setups = Setups()
     setup = setups.setup(runs[0].config)
-    drawn = [(g.label, [series(r, setups) for r in g.runs]) for g in groups]
+    with one_native_thread():  # BLAS threads spinning for each small covariance cost 3x the CPU
+        drawn = [(g.label, [series(r, setups) for r in g.runs]) for g in groups]
     pictures = [
         Image(figures.convergence(drawn, out_dir / figures.CONVERGENCE, setup.objective_label),
               "Convergence against evaluations: best so far, and each generation's feasible mean ± std"),

@@ -70,7 +70,7 @@ def read_history(path: Path) -> History:
     if not rows:
         raise ConfigError(f"{path} is empty")
     header, body = rows[0], rows[1:]
-    columns = {name: [row[i] for row in body] for i, name in enumerate(header)}
+    columns = dict(zip(header, (list(c) for c in zip(*body)))) if body else {name: [] for name in header}
     for needed in ("generation", "objective", "feasible"):
         if needed not in columns:
             raise ConfigError(f"{path} has no column {needed!r}; is it an mdopt history?")
