@@ -13,7 +13,7 @@ from typing import Any
 from .executors.base import Executor
 from .hookspecs import hookimpl
 from .optimizers.base import Optimizer, OptimizerSpec
-from .records import Command, ExecutorKind, OptimizerBackend, TrackerKind
+from .records import ExecutorKind, OptimizerBackend, TrackerKind
 from .space import SearchSpace
 from .tracking.base import NullTracker, Tracker
 
@@ -56,18 +56,6 @@ def _mlflow(settings: Mapping[str, Any], launch_dir: Path) -> Tracker:
     from .tracking.mlflow_tracker import build
 
     return build(settings, launch_dir)
-
-
-def _report(argv: list[str]) -> int:
-    from .report.command import main
-
-    return main(argv)
-
-
-@hookimpl
-def register_commands(register: Callable[[Command], None]) -> None:
-    register(Command("report", "tables and figures comparing runs: PATH... (sweep or run dirs) or mlflow:EXPERIMENT",
-                     _report))
 
 
 @hookimpl

@@ -54,6 +54,7 @@ def test_relaxed_uses_the_relaxed_bounds():
     assert list(cfg.bounds.mass) == [1.0, 10.0] and list(cfg.bounds.v_max) == [10.0, 20.0]
 
 
+@pytest.mark.e2e
 @pytest.mark.slow
 def test_an_experiment_runs_end_to_end_as_a_tagged_nested_sweep(tmp_path):
     env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
@@ -81,12 +82,14 @@ def test_an_experiment_runs_end_to_end_as_a_tagged_nested_sweep(tmp_path):
     assert yaml.safe_load((sweep / "sweep.yaml").read_text())["parent_run_id"] == parent.info.run_id
 
 
+@pytest.mark.e2e
 def test_an_unknown_experiment_is_one_line_naming_them(tmp_path):
     done = subprocess.run([MDOPT, "-m", "+experiment=nope"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and done.stderr.strip().count("\n") == 0
     assert "unknown experiment 'nope'; choose one of: paper_controllers, paper_optimizers" in done.stderr
 
 
+@pytest.mark.e2e
 @pytest.mark.slow
 def test_a_failed_sweep_closes_its_parent_run_as_failed(tmp_path):
     done = subprocess.run(

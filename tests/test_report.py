@@ -100,6 +100,7 @@ def test_paper_figures_come_from_the_experiment_config(tmp_path, make_config):
     assert rows[0].endswith("| 1.5 |") and rows[1].endswith("| – |") and rows[2].endswith("| no feasible solution |")
 
 
+@pytest.mark.e2e
 def test_no_runs_and_mixed_systems_are_one_line_exit_2(tmp_path):
     (tmp_path / "empty").mkdir()
     done = mdopt(tmp_path, "report", "empty")
@@ -116,6 +117,7 @@ def test_no_runs_and_mixed_systems_are_one_line_exit_2(tmp_path):
     assert "runs of different systems mixed (quadratic: a; uav_stub: b)" in done.stderr
 
 
+@pytest.mark.e2e
 def test_unknown_mlflow_experiment_is_one_line_exit_2(tmp_path):
     MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}").create_experiment("there")
     done = mdopt(tmp_path, "report", "mlflow:missing")
@@ -123,6 +125,7 @@ def test_unknown_mlflow_experiment_is_one_line_exit_2(tmp_path):
     assert "unknown mlflow experiment 'missing'" in done.stderr and "there" in done.stderr
 
 
+@pytest.mark.e2e
 @pytest.mark.slow
 def test_uav_stub_sweep_from_its_directory_and_from_mlflow(tmp_path):
     done = mdopt(tmp_path, "-m", "system=uav_stub", "optimizer=cma,pso", "seed=0,1", "budget=48",

@@ -11,21 +11,24 @@ from __future__ import annotations
 import csv
 import math
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..errors import ConfigError
+from ..outputs import HISTORY
 from ..registry import registry
 from ..threads import one_native_thread
 from . import figures
 from .analysis import WITHIN, Setups, Summary, best_run, series, summarise
 from .document import Block, Heading, Image, Paragraph, Table, html_page, markdown
 from .groups import Group, check_one_system, group_runs, paper_value
+from .mlflow_runs import MLFLOW_PREFIX, load_experiment
 from .records import GroupBest
-from .runs import Run, load
+from .runs import CONFIG, Run, read_run_dir, run_dirs
 
 MARKDOWN = "report.md"
 HTML = "report.html"
@@ -47,6 +50,23 @@ def report(sources: Sequence[str], out_dir: Path, tracking_uri: str | None = Non
         runs = load(sources, Path(downloads), tracking_uri)
         out_dir.mkdir(parents=True, exist_ok=True)
         return _write(runs, sources, out_dir)
+
+
+def load(sources: Iterable[str], download_dir: Path, tracking_uri: str | None = None) -> list[Run]:
+    """Every run the sources name; ConfigError if a source does not exist or none holds a run."""
+    runs: list[Run] = []
+    for source in sources:
+        if source.startswith(MLFLOW_PREFIX):
+            runs.extend(load_experiment(source[len(MLFLOW_PREFIX):], download_dir, tracking_uri))
+            continue
+        path = Path(source)
+        if not path.exists():
+            raise ConfigError(f"{source} does not exist; give run or sweep directories, or mlflow:EXPERIMENT")
+        found = run_dirs(path)
+        if not found:
+            raise ConfigError(f"no runs found in {source} (no directory with {CONFIG} and {HISTORY})")
+        runs.extend(read_run_dir(d) for d in found)
+    return runs
 
 
 def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report:

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import MdoptError
-from .runs import MLFLOW_PREFIX
+from .mlflow_runs import MLFLOW_PREFIX
 
 EXIT_USAGE = 2
 

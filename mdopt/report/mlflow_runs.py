@@ -8,6 +8,7 @@ from ..errors import ConfigError
 from ..outputs import BEST, HISTORY
 from .runs import CONFIG, Run, read_run_dir
 
+MLFLOW_PREFIX = "mlflow:"
 PARENT_TAG = "mlflow.parentRunId"
 ROLE_TAG = "mdopt.role"
 

@@ -1,15 +1,14 @@
-"""Finished or interrupted runs read back for a report: from run or sweep directories, or MLflow.
+"""Finished or interrupted runs read back from their directories for a report.
 
 A run directory is one with ``config.yaml`` and ``history.csv``; a sweep directory holds
-several. ``mlflow:EXPERIMENT`` downloads each run's files from the tracking store into the
-report's directory and reads them the same way.
+several. (``mlflow_runs`` downloads a tracked run's files and reads them the same way.)
 """
 
 from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,6 @@ from ..outputs import BEST, HISTORY
 from ..sweep import read_sweep
 
 CONFIG = "config.yaml"
-MLFLOW_PREFIX = "mlflow:"
 _REPORT_DIR = "report"
 
 
@@ -122,22 +120,3 @@ def _natural(text: str) -> list[Any]:
     import re
 
     return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", text)]
-
-
-def load(sources: Iterable[str], download_dir: Path, tracking_uri: str | None = None) -> list[Run]:
-    """Every run the sources name; ConfigError if a source does not exist or none holds a run."""
-    runs: list[Run] = []
-    for source in sources:
-        if source.startswith(MLFLOW_PREFIX):
-            from .mlflow_runs import load_experiment
-
-            runs.extend(load_experiment(source[len(MLFLOW_PREFIX):], download_dir, tracking_uri))
-            continue
-        path = Path(source)
-        if not path.exists():
-            raise ConfigError(f"{source} does not exist; give run or sweep directories, or mlflow:EXPERIMENT")
-        found = run_dirs(path)
-        if not found:
-            raise ConfigError(f"no runs found in {source} (no directory with {CONFIG} and {HISTORY})")
-        runs.extend(read_run_dir(d) for d in found)
-    return runs

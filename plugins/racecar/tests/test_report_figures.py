@@ -19,6 +19,7 @@ def mdopt(cwd: Path, *args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([MDOPT, *args], cwd=cwd, capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.e2e
 @pytest.mark.slow
 def test_report_draws_each_groups_best_trajectory_and_slip_angle(tmp_path):
     done = mdopt(tmp_path, "-m", "system=racecar", "controller=pure_pursuit,lqr", "budget=12", "num_workers=6",
