@@ -29,21 +29,15 @@ TARGET_SECONDS = 10.0
 
 def make_sweep(root: Path, budget: int) -> Path:
     """18 finished uav_stub runs in ``root/sweep``, one job directory each."""
-    from hydra import compose, initialize_config_module
-    from omegaconf import OmegaConf
-
-    from mdopt.cli import register_search_path
+    from mdopt import compose_config
     from mdopt.run import run
 
-    register_search_path()
     sweep = root / "sweep"
     overrides = ["system=uav_stub", f"budget={budget}", "num_workers=24", "executor=serial", "tracking=none",
                  "progress=none"]
-    with initialize_config_module(config_module="mdopt.conf", version_base="1.3"):
-        for number, (optimizer, seed) in enumerate((o, s) for o in OPTIMIZERS for s in SEEDS):
-            cfg = compose(config_name="config", overrides=[*overrides, f"optimizer={optimizer}", f"seed={seed}"])
-            config = OmegaConf.to_container(cfg, resolve=True)
-            run(config, sweep / f"{number}_optimizer-{optimizer}_seed-{seed}")  # type: ignore[arg-type]
+    for number, (optimizer, seed) in enumerate((o, s) for o in OPTIMIZERS for s in SEEDS):
+        config = compose_config([*overrides, f"optimizer={optimizer}", f"seed={seed}"])
+        run(config, sweep / f"{number}_optimizer-{optimizer}_seed-{seed}")
     return sweep
 
 
