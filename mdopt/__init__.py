@@ -15,6 +15,7 @@ from .errors import (
     PluginError,
     ResumeError,
     SpaceError,
+    StorageError,
     UnknownNameError,
 )
 from .cli import compose_config
@@ -62,6 +63,7 @@ __all__ = [
     "RunInfo",
     "SearchSpace",
     "SpaceError",
+    "StorageError",
     "Subspace",
     "System",
     "SystemSetup",

@@ -66,10 +66,6 @@ def differences(old: Any, new: Any, path: str = "") -> list[str]:
     return [] if old == new else [f"{path}: {old!r} -> {new!r}"]
 
 
-def save(run_dir: Path, checkpoint: Checkpoint) -> None:
-    atomic_write(run_dir / CHECKPOINT, pickle.dumps(checkpoint, protocol=pickle.HIGHEST_PROTOCOL))
-
-
 def load(run_dir: Path) -> Checkpoint:
     path = run_dir / CHECKPOINT
     if not path.is_file():
@@ -103,12 +99,16 @@ class Checkpointer(Observer):
         self.history.sync()
         if self.enabled:
             try:
-                save(self.run_dir, Checkpoint(state, self.fingerprint, self.tracker.run_id))
+                data = pickle.dumps(Checkpoint(state, self.fingerprint, self.tracker.run_id),
+                                    protocol=pickle.HIGHEST_PROTOCOL)
             except Exception as error:  # pickle raises whatever the object does
                 # Some optimisers hold threads or handles (Nevergrad's recast ones): run on, say so once.
                 self.enabled = False
                 print(f"mdopt: this optimiser cannot be checkpointed ({type(error).__name__}: {error}); "
                       "the run goes on without checkpoints and cannot be resumed", file=sys.stderr)
+            else:
+                # A write that fails (a full disk) ends the run, and the last good checkpoint stays.
+                atomic_write(self.run_dir / CHECKPOINT, data)
         self._last = time.monotonic()
         if self.interval > 0:
             self._wait = max(self.interval, (self._last - started) / MAX_SHARE)

@@ -2,7 +2,9 @@
 
 Before Hydra starts, every job the command line describes (one, or each of a ``-m`` sweep)
 is composed and prepared, so a bad system, optimiser, group option or value is reported
-in one line with the valid choices and a non-zero exit, before any run begins. Each job
+in one line with the valid choices and a non-zero exit, before any run begins. So are the
+rules of ``resume=`` (:mod:`mdopt.resume`), and then the run's directory is made, one of
+its own (:mod:`mdopt.rundir`), so that Hydra writes nowhere for a run refused. Each job
 then runs with what was prepared for it: its system is set up and its optimiser built once.
 """
 
@@ -15,6 +17,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from . import rundir
+from . import resume as resuming
 from .errors import ConfigError, MdoptError
 
 if TYPE_CHECKING:
@@ -184,17 +188,34 @@ def compose_config(overrides: Sequence[str]) -> dict[str, Any]:
 
 
 def validate(overrides: list[str], multirun: bool) -> int:
-    """Compose and prepare every job, keeping each for its run; raise ConfigError explaining the first bad one."""
+    """Compose and prepare every job, keeping each for its run, and check a resume's rules;
+    raise an MdoptError explaining the first bad one."""
     from hydra import initialize_config_module
 
-    from .run import prepare
+    from .run import prepare, previous_run
 
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
         jobs = _jobs(overrides, multirun)
         for job in jobs:
             config = _compose(job)
-            _PREPARED[_job_key(config)] = prepare(config)
+            _PREPARED[_job_key(config)] = prepared = prepare(config)
+            previous_run(prepared)  # a resume's rules, checked before Hydra writes anything
     return len(jobs)
+
+
+def _own_directory(overrides: list[str], multirun: bool) -> str:
+    """The override that gives the run (or the sweep) the directory made for it alone."""
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        planned = compose(config_name=CONFIG_NAME, overrides=_jobs(overrides, multirun)[0], return_hydra_config=True)
+        path = Path(str(OmegaConf.select(planned, key)))
+    named = any(o.split("=", 1)[0] == key for o in overrides)
+    made = rundir.ensure(path) if named else rundir.claim(path)
+    quoted = str(made).replace("'", "\\'")
+    return f"{key}='{quoted}'"
 
 
 # -- help -----------------------------------------------------------------------------------
@@ -211,6 +232,7 @@ def help_text() -> str:
         "",
         "usage: mdopt system=NAME [group=option ...] [key=value ...]",
         "       mdopt -m system=NAME optimizer=cma,pso seed=0,1,2     (a sweep: one job per combination)",
+        "       mdopt resume=RUN_DIR [budget=N]                      (continue a run; only a larger budget may change)",
         "       mdopt COMMAND ...                                    (a plugin's command)",
         "",
         "systems:",
@@ -236,6 +258,7 @@ def help_text() -> str:
         "settings: budget=N num_workers=N seed=N penalty=X space.freeze=[physical,decision,control]",
         "          system.params.NAME.lower=X system.params.NAME.upper=X system.params.NAME.init=X",
         "Hydra's own flags work too: --cfg job (show the composed config), --hydra-help, -m.",
+        "resume= loads RUN_DIR/checkpoint.pkl, a pickle: resume only runs you trust.",
     ]
     return "\n".join(lines)
 
@@ -290,14 +313,22 @@ def main(argv: Sequence[str] | None = None) -> None:
                 _fail(f"unknown command {arguments[0]!r}; commands: {names}; or give overrides like system=NAME")
             sys.exit(command.main(arguments[1:]))  # type: ignore[union-attr]
         flags, overrides = split_arguments(arguments)
+        resume = next((o.split("=", 1)[1] for o in overrides if o.startswith("resume=")), None)
+        if resume not in (None, "", "null"):
+            if any(flag in _MULTIRUN for flag in flags):
+                raise ConfigError("resume= continues one run; drop -m")
+            overrides = resuming.command_line(resuming.directory(resume), overrides)
+            # Continue in the run's own directory, and leave its .hydra record of how it began as it is.
+            arguments = [*flags, *overrides, f"hydra.run.dir={resume}", "hydra.output_subdir=null"]
         if all(flag in _MULTIRUN for flag in flags):  # other Hydra flags: let Hydra handle them as it does
             validate(overrides, multirun=bool(flags))
+            if resume in (None, "", "null"):
+                arguments.append(_own_directory(overrides, multirun=bool(flags)))
+            else:
+                rundir.ensure(Path(resume))
     except MdoptError as error:
         _fail(str(error))
     import hydra
 
-    resume = next((o.split("=", 1)[1] for o in arguments if o.startswith("resume=")), None)
-    if resume and not any(o.startswith("hydra.run.dir=") for o in arguments):
-        arguments.append(f"hydra.run.dir={resume}")  # continue in the run's own directory, not a new one
     sys.argv = [sys.argv[0], *arguments]
     hydra.main(version_base="1.3", config_path=f"pkg://{CONFIG_MODULE}", config_name=CONFIG_NAME)(_task)()

@@ -48,3 +48,14 @@ class EvaluationError(MdoptError):
 
 class ResumeError(MdoptError):
     """A run cannot be resumed from the given directory."""
+
+
+class StorageError(MdoptError, OSError):
+    """A file of the run cannot be written or created: a full disk, a read-only directory."""
+
+    @classmethod
+    def of(cls, error: OSError, doing: str) -> "StorageError":
+        """The system's reason, then what failed: ``no space left on device writing PATH``."""
+        if isinstance(error, StorageError):
+            return error
+        return cls(f"{(error.strerror or type(error).__name__).lower()} {doing}")

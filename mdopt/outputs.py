@@ -1,7 +1,8 @@
 """The run directory's files, written as the run goes.
 
-``history.csv`` gets one row per evaluation, appended and flushed after every generation,
-so a crash of the process loses at most the generation in flight (``sync`` makes the rows
+``history.csv`` gets one row per evaluation, appended after every generation in one
+write, and cut back to whole rows if that write fails (a full disk); a crash of the
+process loses at most the generation in flight (``sync`` makes the rows
 durable against power loss too; checkpoints call it). ``best.yaml`` is replaced atomically
 (write, then rename) whenever the best candidate improves.
 """
@@ -9,14 +10,17 @@ durable against power loss too; checkpoints call it). ``best.yaml`` is replaced 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
-from collections.abc import Sequence
+import itertools
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import Any, BinaryIO
 
 import yaml
 
+from .errors import StorageError
 from .loop import Evaluation, GenerationReport, LoopState, Observer
 from .space import SearchSpace
 
@@ -25,16 +29,32 @@ SafeDumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 HISTORY = "history.csv"
 BEST = "best.yaml"
 TIMING_COLUMNS = ("wall_time",)
+_WRITES = itertools.count()  # numbers this process's temporary files
 
 
 def atomic_write(path: Path, data: bytes) -> None:
-    """Replace ``path`` with ``data`` so that readers see the old file or the new one, never half."""
-    temporary = path.with_name(f".{path.name}.tmp")
-    with open(temporary, "wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(temporary, path)
+    """Replace ``path`` with ``data`` so that readers see the old file or the new one, never half.
+
+    The temporary file's name is unique, so processes writing the same path never share one;
+    it is removed whatever happens, and a failure (a full disk) leaves ``path`` as it was.
+    """
+    temporary = path.with_name(f".{path.name}.{os.getpid()}-{next(_WRITES)}.tmp")
+    try:
+        with open(temporary, "xb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temporary, path)
+    except OSError as error:
+        raise StorageError.of(error, f"writing {path}") from None
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def _csv(rows: Iterable[Sequence[Any]]) -> bytes:
+    text = io.StringIO()
+    csv.writer(text).writerows(rows)
+    return text.getvalue().encode("utf-8")
 
 
 def _flag(value: bool) -> str:
@@ -55,11 +75,14 @@ class HistoryWriter(Observer):
             + ["seed", *TIMING_COLUMNS]
         )
         kept = self._existing_rows(keep) if keep else []
-        self._handle: IO[str] = open(path, "w", newline="", encoding="utf-8")
-        self._writer = csv.writer(self._handle)
-        self._writer.writerow(self.columns)
-        self._writer.writerows(kept)
-        self.sync()
+        start = _csv([self.columns, *kept])
+        atomic_write(path, start)  # the kept rows stay if this fails (a full disk)
+        try:
+            # Unbuffered: each generation's rows go down in one write, so none is half kept in a buffer.
+            self._handle: BinaryIO = open(path, "ab", buffering=0)
+        except OSError as error:
+            raise StorageError.of(error, f"writing {path}") from None
+        self._size = len(start)  # bytes of whole rows in the file
 
     def _existing_rows(self, keep: int) -> list[list[str]]:
         from .errors import ResumeError
@@ -85,14 +108,28 @@ class HistoryWriter(Observer):
             outcome.wall_time,
         ]
 
+    def _append(self, rows: Iterable[Sequence[Any]]) -> None:
+        """Append whole rows; on a failure (a full disk) cut the file back to the rows before them."""
+        data = memoryview(_csv(rows))
+        try:
+            written = 0
+            while written < len(data):
+                written += self._handle.write(data[written:]) or 0
+        except OSError as error:
+            os.ftruncate(self._handle.fileno(), self._size)
+            os.lseek(self._handle.fileno(), self._size, os.SEEK_SET)
+            raise StorageError.of(error, f"writing {self.path}") from None
+        self._size += len(data)
+
     def sync(self) -> None:
         """Push the rows written so far to the disk itself."""
-        self._handle.flush()
-        os.fsync(self._handle.fileno())
+        try:
+            os.fsync(self._handle.fileno())
+        except OSError as error:
+            raise StorageError.of(error, f"writing {self.path}") from None
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
-        self._writer.writerows(self.row(e) for e in report.evaluations)
-        self._handle.flush()
+        self._append(self.row(e) for e in report.evaluations)
 
     def close(self) -> None:
         if not self._handle.closed:

@@ -25,15 +25,17 @@ from typing import Any
 
 import yaml
 
-from .checkpoint import Checkpoint, Checkpointer, differences, fingerprint
-from .checkpoint import load as load_checkpoint
-from .errors import ResumeError
+from . import resume as resuming
+from .checkpoint import Checkpoint, Checkpointer, fingerprint
+from .errors import StorageError
 from .executors.base import Executor
+from .interrupts import deferred as deferred_interrupts
 from .loop import Evaluation, LoopState, OptimisationLoop, Observer
 from .optimizers.base import Optimizer, OptimizerSpec
 from .outputs import BEST, HISTORY, BestWriter, HistoryWriter, atomic_write, best_document
 from .progress import Progress
 from .registry import registry
+from .resume import CONFIG
 from .settings import RunSettings
 from .space import SearchSpace
 from .stats import GenerationStats
@@ -43,7 +45,6 @@ from .threads import one_native_thread
 from .tracking.base import RunInfo, Tracker
 from .version import __version__
 
-CONFIG = "config.yaml"
 CONVERGENCE = "convergence.png"
 
 
@@ -84,7 +85,8 @@ def prepare(config: Mapping[str, Any]) -> Prepared:
     system = plugins.system(str(config["system"].get("name")))
     spec = OptimizerSpec.from_config(config["optimizer"])
     backend = plugins.optimizer_backend(spec.backend)
-    plugins.executor(str(config["executor"].get("name")))
+    # Building the executor (which starts nothing yet) checks its settings before any run directory exists.
+    plugins.executor(str(config["executor"].get("name"))).build(config["executor"], settings.num_workers)
     plugins.tracker(str(config["tracking"].get("name")))
     setup = system.setup(config)
     space = setup.space.freeze(list(settings.freeze)) if settings.freeze else setup.space
@@ -169,12 +171,12 @@ def run(
 def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path) -> OpenRun:
     """Make the run directory, its writers, the tracker and the executor; reload the checkpoint if resuming."""
     cfg, space, settings = prepared.config, prepared.space, prepared.settings
-    run_dir = Path(settings.resume) if settings.resume else run_dir
+    previous = previous_run(prepared)
+    run_dir = Path(settings.resume) if previous is not None else run_dir
     run_dir.mkdir(parents=True, exist_ok=True)
     plugins = registry()
-    public = {k: v for k, v in cfg.items() if k not in ("hydra", "resume")}
+    public = _public(cfg)
     run_fingerprint = fingerprint(public, space.describe(), set(RunSettings.keys()))
-    previous = _load_checkpoint(run_dir, run_fingerprint) if settings.resume else None
     if previous is not None:
         prepared.optimizer.close()  # the checkpoint's optimiser carries on instead
     state = previous.state if previous is not None else LoopState(optimizer=prepared.optimizer)
@@ -210,12 +212,22 @@ def drive(opened: OpenRun) -> None:
 
 
 def close_run(opened: OpenRun) -> None:
-    """Stop the workers and the optimiser, write the final outputs, close the tracker with the status."""
-    opened.executor.close()
-    opened.state.optimizer.close()
-    opened.history.close()
-    artifacts = _final_outputs(opened.run_dir, opened.prepared, opened.state)
-    opened.tracker.finish(opened.status, artifacts)
+    """Stop the workers and the optimiser, write the final outputs, close the tracker with the status.
+
+    A Ctrl-C meanwhile waits until this is done (:mod:`mdopt.interrupts`); a full disk still
+    ends the tracker's run, FAILED, with the files there are.
+    """
+    run_dir = opened.run_dir
+    with deferred_interrupts():
+        opened.executor.close()
+        opened.state.optimizer.close()
+        opened.history.close()
+        try:
+            artifacts = _final_outputs(run_dir, opened.prepared, opened.state)
+        except OSError as error:
+            opened.tracker.finish("FAILED", [p for p in (run_dir / HISTORY, run_dir / CONFIG) if p.exists()])
+            raise StorageError.of(error, f"writing the last outputs in {run_dir}") from None
+        opened.tracker.finish(opened.status, artifacts)
 
 
 @contextmanager
@@ -236,13 +248,19 @@ def _steady_head() -> Iterator[None]:
         gc.unfreeze()
 
 
-def _load_checkpoint(run_dir: Path, expected: dict[str, Any]) -> Checkpoint:
-    previous = load_checkpoint(run_dir)
-    changed = differences(previous.fingerprint, expected)
-    if changed:
-        shown = "; ".join(changed[:8]) + (f"; and {len(changed) - 8} more" if len(changed) > 8 else "")
-        raise ResumeError(f"cannot resume {run_dir}: the system or search space changed: {shown}")
-    return previous
+def _public(config: Mapping[str, Any]) -> dict[str, Any]:
+    """The run's own settings, as ``config.yaml`` keeps them."""
+    return {k: v for k, v in config.items() if k not in ("hydra", "resume")}
+
+
+def previous_run(prepared: Prepared) -> Checkpoint | None:
+    """The checkpoint a ``resume=`` run continues from, once the resume rules hold; None for a new run."""
+    resume = prepared.settings.resume
+    if not resume:
+        return None
+    public = _public(prepared.config)
+    return resuming.checkpoint(Path(resume), public, fingerprint(public, prepared.space.describe(),
+                                                                 set(RunSettings.keys())))
 
 
 def _run_info(

@@ -125,3 +125,21 @@ def test_help_lists_systems_optimizers_and_groups(tmp_path):
     for word in ("racecar", "uav_stub", "cma", "twopointsde", "randomsearch", "local", "ray", "mlflow",
                  "track", "spielberg", "controller", "lqr", "racecar-replay", "report", "paper_popsize"):
         assert word in done.stdout, word
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["system=uav_stub", "executor.processes=0"], "executor.processes must be a positive number, got 0"),
+        (["system=uav_stub", "executor.eval_timeout=0"], "executor.eval_timeout must be a positive number, got 0"),
+        (["system=uav_stub", "executor.start_method=bogus"], "unknown executor.start_method 'bogus'; choose one of"),
+        (["system=uav_stub", "executor=ray", "executor.num_cpus=0"], "executor.num_cpus must be a positive number"),
+        (["system=racecar", "system.laps=0"], "laps must be an integer >= 1, got 0"),
+    ],
+)
+def test_executor_and_plugin_settings_are_checked_before_anything_is_written(tmp_path, args, message):
+    done = mdopt(tmp_path, *args)
+    assert done.returncode == 2, done.stderr
+    (line,) = done.stderr.strip().splitlines()
+    assert line.startswith("mdopt: error: ") and message in line, done.stderr
+    assert list(tmp_path.iterdir()) == []  # no run directory, no mlflow.db

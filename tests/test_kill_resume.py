@@ -96,6 +96,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path, reference, ex
     while marked(mark) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not marked(mark), marked(mark)
+    assert "Traceback" not in (tmp_path / "stderr.txt").read_text()  # its workers left quietly
     resume_and_compare(tmp_path, args, reference)
 
 
@@ -113,3 +114,32 @@ def test_ctrl_c_then_resume_gives_the_uninterrupted_run(tmp_path, reference):
     (mlflow_run,) = client.search_runs([client.get_experiment_by_name("uav_stub").experiment_id])
     assert mlflow_run.info.status == "KILLED"
     resume_and_compare(tmp_path, args, reference)
+
+
+def test_ctrl_c_then_resume_with_the_directory_alone_gives_the_uninterrupted_run_quietly(tmp_path, reference):
+    args = [*COMMON, "executor=serial", "checkpoint_interval=0"]
+    stopped = interrupt(tmp_path, args, signal.SIGINT, random.Random(4).randint(3, GENERATIONS - 10), uuid.uuid4().hex)
+    assert stopped.returncode == 130
+    (tmp_path / "stderr.txt").write_text("")
+    resume_and_compare(tmp_path, [], reference)  # no override: the run's own config
+    assert "Warning" not in (tmp_path / "stderr.txt").read_text()  # none the uninterrupted run does not print
+
+
+def test_local_workers_leave_quietly_when_the_head_is_killed_mid_generation(tmp_path):
+    # Large generations, so the kill lands while the workers are evaluating and about to answer.
+    args = ["system=uav_stub", "budget=20000", "num_workers=64", "executor=local", "executor.processes=2",
+            "tracking=none", "progress=none"]
+    mark = uuid.uuid4().hex
+    process = mdopt(tmp_path, *args, mark=mark)
+    deadline = time.monotonic() + 120
+    while rows_in(tmp_path) < 128 and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.05)
+    process.kill()
+    process.wait(timeout=60)
+    deadline = time.monotonic() + 10
+    while marked(mark) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not marked(mark), marked(mark)
+    stderr = (tmp_path / "stderr.txt").read_text()
+    assert "Traceback" not in stderr and "Error" not in stderr, stderr

@@ -204,7 +204,9 @@ def test_a_failed_ray_run_stops_with_the_reason_and_leaves_no_process(tmp_path, 
     assert len(rows) == 8 and all(r["failed"] == "true" for r in rows)
 
 
-def _interrupt(tmp_path: Path, args: list[str], signals: int, after_rows: int) -> tuple[int, str, Watch]:
+def _interrupt(
+    tmp_path: Path, args: list[str], signals: int, after_rows: int, gap: float = 0.05
+) -> tuple[int, str, Watch]:
     mark = uuid.uuid4().hex
     with Watch(mark) as watch:
         process = start(tmp_path, mark, *args)
@@ -214,7 +216,7 @@ def _interrupt(tmp_path: Path, args: list[str], signals: int, after_rows: int) -
         assert process.poll() is None, (tmp_path / "stderr.txt").read_text()
         for _ in range(signals):
             process.send_signal(signal.SIGINT)
-            time.sleep(0.05)
+            time.sleep(gap)
         code, stderr = finish(process, tmp_path, timeout=120)
     assert_none_left(mark)
     return code, stderr, watch
@@ -243,3 +245,17 @@ def test_a_second_ctrl_c_stops_a_ray_run_at_once(tmp_path):
     assert code == 130, stderr
     assert "interrupted; outputs so far are in" in stderr  # the hard stop, not the end of a generation
     assert watch.actors()
+
+
+@pytest.mark.slow
+def test_a_double_ctrl_c_leaves_the_mlflow_run_killed_with_every_computed_generation(tmp_path):
+    # The second Ctrl-C lands while the run closes (Ray shutting down, the tracker's last flush).
+    args = ["system=uav_stub", "executor=ray", "executor.num_cpus=2", "budget=40000", "progress=plain"]
+    code, stderr, _ = _interrupt(tmp_path, args, signals=2, after_rows=64, gap=0.3)
+    assert code == 130, stderr
+    generations = len(list(csv.DictReader(open(run_dir(tmp_path) / "history.csv")))) // 8
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    (mlflow_run,) = client.search_runs([client.get_experiment_by_name("uav_stub").experiment_id])
+    assert mlflow_run.info.status == "KILLED", stderr
+    steps = sorted(m.step for m in client.get_metric_history(mlflow_run.info.run_id, "evaluations"))
+    assert steps == list(range(generations)), stderr

@@ -24,7 +24,7 @@ def test_the_run_ends_with_a_checkpoint_of_its_final_state(tmp_path, make_config
     run(make_config(budget=24), tmp_path / "run")
     checkpoint = pickle.loads((tmp_path / "run" / CHECKPOINT).read_bytes())
     assert checkpoint.state.evaluations == 24 and checkpoint.state.generation == 3
-    assert not (tmp_path / "run" / f".{CHECKPOINT}.tmp").exists()
+    assert not list((tmp_path / "run").glob(".*.tmp"))  # no temporary file left
 
 
 @pytest.mark.parametrize(("interval", "saved"), [(0.0, [8, 16, 24]), (3600.0, [None, None, None])])
@@ -85,10 +85,11 @@ def test_resuming_with_a_changed_space_is_refused_with_the_differences(tmp_path,
     run(make_config(budget=16), tmp_path / "run")
     changed = make_config(budget=16, resume=str(tmp_path / "run"))
     changed["system"]["params"]["mass"]["upper"] = 2.0
-    with pytest.raises(ResumeError, match=r"the system or search space changed: system.params.mass.upper: 1.0 -> 2.0"):
+    with pytest.raises(ResumeError, match=r"the run's settings differ: system.params.mass.upper: 1.0 -> 2.0"):
         run(changed, tmp_path / "other")
-    with pytest.raises(ResumeError, match="no checkpoint to resume in"):
+    with pytest.raises(ResumeError, match="no such directory"):
         run(make_config(resume=str(tmp_path / "nothing")), tmp_path / "other")
+    assert not (tmp_path / "nothing").exists() and not (tmp_path / "other").exists()
 
 
 def test_differences_lists_every_changed_leaf():

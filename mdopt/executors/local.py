@@ -42,16 +42,13 @@ def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> No
         connection.send(("error", f"{type(error).__name__}: {error}"))
         return
     one_native_thread()
-    connection.send(("ready", None))
-    while True:
-        try:
-            message = connection.recv()
-        except EOFError:  # the head is gone
-            return
-        if message is None:
-            return
-        ticket, candidate = message
-        connection.send((ticket, evaluate_safely(evaluator, candidate)))
+    try:
+        connection.send(("ready", None))
+        while (message := connection.recv()) is not None:
+            ticket, candidate = message
+            connection.send((ticket, evaluate_safely(evaluator, candidate)))
+    except (EOFError, OSError):  # the head is gone (its end of the pipe closed, or reset when it was killed)
+        return
 
 
 @dataclass

@@ -23,6 +23,7 @@ from ..loop import GenerationReport, LoopState
 from ..stats import GenerationStats
 from .base import RunInfo, Tracker
 from .metric_writer import MetricWriter, Point
+from .store import ensure_sqlite_store, sqlite_path
 
 _FLUSH_SECONDS = 1.0
 OFFLOAD_SHARE = 0.05  # of the run's time spent writing metrics, beyond which a child process writes them
@@ -149,8 +150,11 @@ class MlflowTracker(Tracker):
 
 def build(settings: Mapping[str, Any], launch_dir: Path) -> MlflowTracker:
     uri = settings.get("uri")
-    if uri is None:
-        return MlflowTracker(default_uri(launch_dir), artifact_root=launch_dir / "mlruns")
-    if not isinstance(uri, str) or not uri:
+    if uri is not None and (not isinstance(uri, str) or not uri):
         raise ConfigError(f"tracking.uri must be a tracking URI string, got {uri!r}")
-    return MlflowTracker(uri)
+    artifact_root = launch_dir / "mlruns" if uri is None else None
+    uri = uri or default_uri(launch_dir)
+    database = sqlite_path(uri)
+    if database is not None:
+        ensure_sqlite_store(database, artifact_root or Path("mlruns"))  # MLflow's own default: ./mlruns
+    return MlflowTracker(uri, artifact_root=artifact_root)

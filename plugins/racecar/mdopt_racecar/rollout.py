@@ -255,6 +255,16 @@ class Trajectory:
     speed_cmd = property(lambda self: self.inputs[:, IN_SPEED_CMD])
 
 
+def check_length(time_limit: object, laps: object) -> None:
+    """Refuse a time limit or a number of laps no rollout can drive, naming the value."""
+    if isinstance(time_limit, bool) or not isinstance(time_limit, Real) or not (
+        math.isfinite(time_limit) and time_limit > 0
+    ):
+        raise ConfigError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+    if isinstance(laps, bool) or not isinstance(laps, Integral) or laps < 1:
+        raise ConfigError(f"laps must be an integer >= 1, got {laps!r}")
+
+
 @dataclass(frozen=True)
 class RolloutResult:
     """The outcome of one closed-loop evaluation.
@@ -295,12 +305,7 @@ class Rollout:
                  time_limit: float = 240.0, laps: int = 2) -> None:
         self.track = track if isinstance(track, TrackArrays) else TrackArrays.from_object(track)
         self.profile = profile if isinstance(profile, SimProfile) else SimProfile.named(profile)
-        if isinstance(time_limit, bool) or not isinstance(time_limit, Real) or not (
-            math.isfinite(time_limit) and time_limit > 0
-        ):
-            raise ConfigError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
-        if isinstance(laps, bool) or not isinstance(laps, Integral) or laps < 1:
-            raise ConfigError(f"laps must be an integer >= 1, got {laps!r}")
+        check_length(time_limit, laps)
         self.time_limit = float(time_limit)
         self.laps = int(laps)
         self.max_steps = int(math.ceil(self.time_limit / self.profile.dt - 1e-9))

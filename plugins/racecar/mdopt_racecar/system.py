@@ -25,7 +25,7 @@ from mdopt import Candidate, ConfigError, Outcome, SearchSpace, SpaceError, Syst
 from .actuation import SimProfile
 from .controllers import LQR, ControllerConfig, PurePursuit, Stanley
 from .raceline import RaceLine, RaceLineLimits
-from .rollout import Rollout, RolloutResult
+from .rollout import Rollout, RolloutResult, check_length
 from .speed_profile import CurvatureSpeed, FrictionSpeed, SpeedParams
 from .track import Track, load_track, load_track_csv
 from .vehicle import VehicleParams
@@ -80,6 +80,7 @@ class RacecarSettings:
         if name not in CONTROLLERS:
             raise ConfigError(f"unknown controller {name!r}; choose one of: {', '.join(CONTROLLERS)}")
         speed = system.get("speed_profile") or {}
+        check_length(system.get("time_limit", 240.0), system.get("laps", 2))  # before any worker builds a rollout
         settings = cls(
             track=TrackSource(str(track.get("name", "spielberg")), track.get("path"), float(track.get("scale", 1.0))),
             controller=name,
