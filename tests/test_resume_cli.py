@@ -17,6 +17,7 @@ import pytest
 import yaml
 from support import history_rows, history_without_times
 
+pytestmark = pytest.mark.e2e  # resumes of the mdopt command in subprocesses
 MDOPT = str(Path(sys.executable).with_name("mdopt"))
 RUN = ["system=uav_stub", "budget=24", "seed=3", "tracking=none", "progress=none", "executor=serial"]
 

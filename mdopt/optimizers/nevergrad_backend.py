@@ -119,6 +119,14 @@ class NevergradOptimizer(Optimizer):
             if thread is not None:
                 thread.stop()
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # A checkpoint loaded in a new process: set up its warnings as __init__ does.
+        from .nevergrad_cma import restore_verbosity
+
+        self.__dict__.update(state)
+        _quiet_cma()
+        restore_verbosity(self._optimizer)
+
     def _ask(self) -> tuple[Any, Any]:
         try:
             candidate = self._optimizer.ask()

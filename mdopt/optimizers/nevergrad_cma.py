@@ -8,6 +8,9 @@ when the property would, and defers to Nevergrad's own code whenever it would cr
 restart one, so every number it produces is the same. Instances are switched to it in
 place (``__class__``), which keeps all their state; the class lives at module level, so
 checkpoints pickle it.
+
+:func:`restore_verbosity` gives a process that unpickled a checkpoint the cma package's
+global setting that the strategy's constructor set in the process that made it.
 """
 
 from __future__ import annotations
@@ -37,3 +40,19 @@ def speed_up(optimizer: Any) -> None:
     for current in optimizer_tree(optimizer):
         if type(current) is _CMA:
             current.__class__ = CachedCMA
+
+
+def restore_verbosity(optimizer: Any) -> None:
+    """Give the cma package the verbosity of the strategies in ``optimizer``, unpickled from a checkpoint.
+
+    A strategy's constructor sets the package's global verbosity from its options (Nevergrad
+    asks for -9: silent); unpickling runs no constructor, so a resumed process would keep
+    the default and print warnings the uninterrupted run keeps quiet, such as "genotype for
+    elitist not found" at every tell of an elitist CMA.
+    """
+    from cma.utilities import utils
+
+    for current in optimizer_tree(optimizer):
+        strategy = vars(current).get("_es") if isinstance(current, _CMA) else None
+        if strategy is not None:
+            utils.global_verbosity = strategy.opts.eval("verbose")
