@@ -27,11 +27,12 @@ from mdopt import ConfigError
 from .actuation import (
     PROF_DT, PROF_INTEGRATOR, PROF_K, PROF_K_REVERSE, PROF_STEER_DELAY, PROF_V_KIN, SimProfile, actuate,
 )
-from .controllers import LQR, ControllerConfig, PurePursuit, RacePath, Stanley
+from .controllers import LQR, ControllerConfig, PaperLQR, PaperStanley, PurePursuit, RacePath, Stanley
 from .controllers._path import (
     LINE_TX, LINE_TY, LINE_X, LINE_Y, P_PSI, P_X, P_Y, check_closed_line, nearest_full, nearest_local,
 )
 from .controllers.lqr import lqr_step
+from .controllers.paper import paper_lqr_step, paper_stanley_step
 from .controllers.pure_pursuit import pure_pursuit_step
 from .controllers.stanley import stanley_step
 from .dynamics import step_scalars, wrap_yaw
@@ -46,6 +47,8 @@ STATUS_NAMES = ("finished", "collision", "timeout", "diverged")
 
 # Controller ids as compile-time constants of the kernel's dispatch.
 PURE_PURSUIT_ID, STANLEY_ID, LQR_ID = PurePursuit.ID, Stanley.ID, LQR.ID
+PAPER_STANLEY_ID, PAPER_LQR_ID = PaperStanley.ID, PaperLQR.ID
+CONTROLLER_TYPES = (PurePursuit, Stanley, LQR, PaperStanley, PaperLQR)
 
 # Columns of the recorded inputs: raw inputs as applied, then the controller's commands.
 IN_STEER_VEL, IN_ACCEL, IN_STEER_CMD, IN_SPEED_CMD = range(4)
@@ -96,8 +99,12 @@ def rollout_kernel(p, prof, path, path_inv_ds, path_chord, track, track_inv_ds, 
     psi, yaw_rate, beta = wrap_yaw(path[P_PSI, 0]), 0.0, 0.0
     if ctrl_id == STANLEY_ID:  # Stanley tracks the path from the front axle
         i_path = nearest_full(path, x + lf * math.cos(psi), y + lf * math.sin(psi))
+    elif ctrl_id == PAPER_STANLEY_ID or ctrl_id == PAPER_LQR_ID:  # the paper's: one wheelbase ahead
+        i_path = nearest_full(path, x + wb * math.cos(psi), y + wb * math.sin(psi))
     else:
         i_path = nearest_full(path, x, y)
+    memory = np.zeros(2)  # the paper's LQR: the previous step's errors
+    q_paper = cparams[:4].copy()
     i_c = nearest_full(track, x, y)
     corners = np.full(4, i_c)
     s_prev = _arc_coordinate(track, i_c, x, y)
@@ -129,9 +136,16 @@ def rollout_kernel(p, prof, path, path_inv_ds, path_chord, track, track_inv_ds, 
             steer_cmd, speed_cmd, i_path = stanley_step(
                 path, path_inv_ds, i_path, x, y, psi, v, lf, cparams[0], cparams[1]
             )
-        else:
+        elif ctrl_id == LQR_ID:
             steer_cmd, speed_cmd, i_path = lqr_step(
                 path, path_inv_ds, i_path, x, y, psi, v, yaw_rate, beta, wb, gains, gain_dv
+            )
+        elif ctrl_id == PAPER_STANLEY_ID:
+            steer_cmd, speed_cmd, i_path = paper_stanley_step(path, path_inv_ds, i_path, x, y, psi, v, wb, cparams[0])
+        else:
+            steer_cmd, speed_cmd, i_path = paper_lqr_step(
+                path, path_inv_ds, i_path, x, y, psi, v, wb, dt, q_paper, cparams[4], int(cparams[5]), cparams[6],
+                memory,
             )
         if delay > 0:  # ring buffer: answers the command of `delay` steps ago, 0 until full
             applied = delay_buf[head]
@@ -317,10 +331,9 @@ class Rollout:
         vehicle = VehicleParams() if vehicle is None else vehicle
         if not isinstance(vehicle, VehicleParams):
             raise ConfigError(f"vehicle must be a VehicleParams, got {type(vehicle).__name__}")
-        if not isinstance(controller, (PurePursuit, Stanley, LQR)):
-            raise ConfigError(
-                f"controller must be PurePursuit, Stanley or LQR, got {type(controller).__name__}"
-            )
+        if not isinstance(controller, CONTROLLER_TYPES):
+            names = ", ".join(kind.__name__ for kind in CONTROLLER_TYPES)
+            raise ConfigError(f"controller must be one of {names}, got {type(controller).__name__}")
         ctrl = controller.kernel_inputs(vehicle, self.profile)
         rows = self.max_steps if record else 0
         states = np.zeros((rows + 1 if record else 0, 7))

@@ -7,7 +7,8 @@ rollout picks the kernel by the configuration's ``ID``.
 from ._config import ControllerConfig, KernelInputs
 from ._path import RacePath
 from .lqr import LQR
+from .paper import PaperLQR, PaperStanley
 from .pure_pursuit import PurePursuit
 from .stanley import Stanley
 
-__all__ = ["LQR", "ControllerConfig", "KernelInputs", "PurePursuit", "RacePath", "Stanley"]
+__all__ = ["LQR", "ControllerConfig", "KernelInputs", "PaperLQR", "PaperStanley", "PurePursuit", "RacePath", "Stanley"]
