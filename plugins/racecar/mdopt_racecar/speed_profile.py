@@ -4,8 +4,12 @@ Two profiles, each configured by its own frozen dataclass:
 
 * :class:`CurvatureSpeed`, the paper's curvature map ``v = v_min + f(|kappa|) (v_max - v_min)``
   with ``f(kappa) = 2 - 2 / (1 + exp(-gain kappa))`` (so ``f(0) = 1``, falling towards 0),
-  smoothed by a centred moving average that wraps around the lap (the paper's code did
-  not wrap, which left a jump at the start line);
+  smoothed by a moving average over a window given as a fraction of the lap (default 5 %,
+  the paper's 50 of 1000 samples) or in metres. By default the average is centred and
+  wraps around the lap; ``edges="pad"`` is the paper's code instead (TunerCar, sdcps
+  branch, ``es/utils.py``, ``interpolate_velocity(method='sigmoid')``): pad with a window
+  of copies of the first and of the last value, ``np.convolve(..., mode='same')`` with a
+  flat kernel, cut the padding off, which leaves a jump at the start line;
 * :class:`FrictionSpeed`, a friction-limited profile: the lateral limit
   ``v <= sqrt(a_lat / |kappa|)``, then a forward pass limited by ``a_accel`` and a backward
   pass limited by ``a_brake``, each scaled by what the friction ellipse leaves after the
@@ -36,6 +40,10 @@ def _check(owner: object, name: str, *, positive: bool = False) -> None:
         raise ConfigError(f"{type(owner).__name__}.{name} must be {need} finite number, got {value!r}")
 
 
+WINDOW_UNITS = ("lap", "m")
+EDGES = ("wrap", "pad")
+
+
 @dataclass(frozen=True)
 class CurvatureSpeed:
     """The paper's curvature map. ``v_min`` and ``v_max`` need not be ordered (the map is literal)."""
@@ -43,12 +51,28 @@ class CurvatureSpeed:
     v_min: float  # m/s, approached in the tightest corners
     v_max: float  # m/s, on straights (kappa = 0)
     gain: float = 10.0  # m, the 10 in f(kappa) = 2 - 2 / (1 + exp(-10 kappa))
-    window: float = 2.0  # m, length of the wrap-around moving average; 0 turns it off
+    window: float = 0.05  # length of the moving average in window_unit; 0 turns it off
+    window_unit: str = "lap"  # lap: a fraction of the lap (the paper's 50 of 1000 samples is 0.05); m: metres
+    edges: str = "wrap"  # wrap: centred, round the lap; pad: the paper's padding with the end values
 
     def __post_init__(self) -> None:
         for name in ("v_min", "v_max", "window"):
             _check(self, name)
         _check(self, "gain", positive=True)
+        for name, valid in (("window_unit", WINDOW_UNITS), ("edges", EDGES)):
+            if getattr(self, name) not in valid:
+                raise ConfigError(
+                    f"CurvatureSpeed.{name} {getattr(self, name)!r} is unknown; choose one of: {', '.join(valid)}"
+                )
+        if self.window_unit == "lap" and self.window > 1.0:
+            raise ConfigError(
+                f"CurvatureSpeed.window {self.window!r} is a fraction of the lap and must be at most 1 "
+                "(window_unit=m gives it in metres)"
+            )
+
+    def window_metres(self, length: float) -> float:
+        """The window in metres on a lap of ``length`` metres."""
+        return self.window * length if self.window_unit == "lap" else self.window
 
 
 @dataclass(frozen=True)
@@ -93,10 +117,26 @@ def periodic_moving_average(values: np.ndarray, points: int) -> np.ndarray:
     return (total[points:] - total[:-points]) / points
 
 
+def padded_moving_average(values: np.ndarray, points: int) -> np.ndarray:
+    """The paper's smoothing: ``points`` copies of each end value padded on, a flat kernel
+    convolved with ``mode='same'`` (so an even window reaches one sample further back than
+    ahead), the padding cut off."""
+    if points <= 1:
+        return np.array(values, dtype=float)
+    padded = np.concatenate((np.full(points, values[0]), values, np.full(points, values[-1])))
+    total = np.concatenate(([0.0], np.cumsum(padded)))
+    start = np.arange(len(values)) + points - points // 2  # first sample of each window
+    return (total[start + points] - total[start]) / points
+
+
 def curvature_speed_profile(kappa: np.ndarray, ds: float, params: CurvatureSpeed) -> np.ndarray:
-    """Speeds from the paper's curvature map, smoothed around the lap."""
+    """Speeds from the paper's curvature map, smoothed along the lap as ``params.edges`` says."""
     raw = params.v_min + curvature_factor(kappa, params.gain) * (params.v_max - params.v_min)
-    return periodic_moving_average(raw, window_points(params.window, ds, len(kappa)))
+    n = len(kappa)
+    window = params.window_metres(n * ds)
+    if params.edges == "pad":
+        return padded_moving_average(raw, min(int(round(window / ds)), n))
+    return periodic_moving_average(raw, window_points(window, ds, n))
 
 
 @njit(cache=True)

@@ -9,6 +9,9 @@ is told a progress-shaped penalty, ``time_limit * (2 - progress)``, which is abo
 feasible time (at most ``time_limit``) and lower the further the car got, so that the
 optimiser learns from crashed candidates too. ``penalty: flat`` uses the run's flat penalty
 instead, as the paper's code did.
+
+``system.profile`` picks mdopt's set-up (``current``) or the paper's (``paper2021``) for
+every option that is left null (``profile.py``).
 """
 
 from __future__ import annotations
@@ -23,10 +26,11 @@ import numpy as np
 from mdopt import Candidate, ConfigError, Outcome, SearchSpace, SpaceError, SystemSetup
 
 from .actuation import SimProfile
-from .controllers import LQR, ControllerConfig, PurePursuit, Stanley
+from .controllers import LQR, ControllerConfig, PaperLQR, PaperStanley, PurePursuit, Stanley
+from .profile import check_choice, check_profile, choice, resolve, stanley_bounds
 from .raceline import RaceLine, RaceLineLimits
 from .rollout import Rollout, RolloutResult, check_length
-from .speed_profile import CurvatureSpeed, FrictionSpeed, SpeedParams
+from .speed_profile import EDGES, WINDOW_UNITS, CurvatureSpeed, FrictionSpeed, SpeedParams
 from .track import Track, load_track, load_track_csv
 from .vehicle import VehicleParams
 
@@ -37,6 +41,10 @@ CONTROLLER_PARAMS = {"pure_pursuit": ("lookahead",), "stanley": ("k",), "lqr": (
 SYSTEM_PARAMS = ("mass", "lf", "offsets", "v_min", "v_max")
 PENALTIES = ("progress", "flat")
 SPEED_PROFILES = ("curvature", "friction")
+VARIANTS = ("mdopt", "paper")  # of Stanley and LQR
+VARIANT_CONTROLLERS = ("stanley", "lqr")
+SIMULATORS = tuple(SimProfile.PROFILES)
+RACELINE_CONSTRUCTIONS = ("offset", "paper")
 METRICS = ("lap_1", "lap_2", "collision", "progress", "max_abs_beta", "max_lat_accel", "mean_speed", "steps")
 
 
@@ -60,18 +68,23 @@ class RacecarSettings:
 
     track: TrackSource
     controller: str
+    controller_variant: str  # mdopt or paper (Stanley and LQR)
     softening: float
     profile: str
+    simulator: str  # the gym generation, SimProfile.named
     steer_delay: int | None
     laps: int
     time_limit: float
     speed_kind: str
     speed_window: float
+    speed_window_unit: str
+    speed_edges: str
     a_lat: float
     a_accel: float
     a_brake: float
     penalty: str
     line_margin: float
+    raceline_construction: str  # offset or paper; read by the race line's construction
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> "RacecarSettings":
@@ -81,28 +94,40 @@ class RacecarSettings:
             raise ConfigError(f"unknown controller {name!r}; choose one of: {', '.join(CONTROLLERS)}")
         speed = system.get("speed_profile") or {}
         check_length(system.get("time_limit", 240.0), system.get("laps", 2))  # before any worker builds a rollout
+        profile = check_profile(system.get("profile", "current"))
+        variant = controller.get("variant")
+        if variant is not None and name not in VARIANT_CONTROLLERS:
+            raise ConfigError(f"controller.variant applies to {' and '.join(VARIANT_CONTROLLERS)}, not to {name}")
+        if speed.get("window_unit") is not None and speed.get("window") is None:
+            raise ConfigError("system.speed_profile.window_unit needs system.speed_profile.window set as well")
+        raceline = system.get("raceline") or {}
         settings = cls(
             track=TrackSource(str(track.get("name", "spielberg")), track.get("path"), float(track.get("scale", 1.0))),
             controller=name,
+            controller_variant=resolve(profile, "controller.variant", variant, VARIANTS),
             softening=float(controller.get("softening", 1.0)),
-            profile=str(system.get("profile", "current")),
+            profile=profile,
+            simulator=resolve(profile, "simulator", system.get("simulator"), SIMULATORS),
             steer_delay=system.get("steer_delay"),
             laps=int(system.get("laps", 2)),
             time_limit=float(system.get("time_limit", 240.0)),
-            speed_kind=str(speed.get("kind", "curvature")),
-            speed_window=float(speed.get("window", 2.0)),
+            speed_kind=check_choice(speed.get("kind", "curvature"), SPEED_PROFILES, "system.speed_profile.kind"),
+            speed_window=_number(choice(profile, "speed_profile.window", speed.get("window")),
+                                 "system.speed_profile.window"),
+            speed_window_unit=resolve(profile, "speed_profile.window_unit", speed.get("window_unit"), WINDOW_UNITS),
+            speed_edges=resolve(profile, "speed_profile.edges", speed.get("edges"), EDGES),
             a_lat=float(speed.get("a_lat", 8.0)),
             a_accel=float(speed.get("a_accel", 6.0)),
             a_brake=float(speed.get("a_brake", 8.0)),
-            penalty=str(system.get("penalty", "progress")),
+            penalty=resolve(profile, "penalty", system.get("penalty"), PENALTIES),
             line_margin=float(system.get("line_margin", 0.0)),
+            raceline_construction=resolve(profile, "raceline.construction", raceline.get("construction"),
+                                          RACELINE_CONSTRUCTIONS),
         )
-        for value, valid, what in (
-            (settings.penalty, PENALTIES, "system.penalty"),
-            (settings.speed_kind, SPEED_PROFILES, "system.speed_profile.kind"),
-        ):
-            if value not in valid:
-                raise ConfigError(f"unknown {what} {value!r}; choose one of: {', '.join(valid)}")
+        try:
+            settings.curvature_speed(1.0, 1.0)  # checks the window
+        except ConfigError as err:  # named as the config spells it
+            raise ConfigError(str(err).replace("CurvatureSpeed.", "system.speed_profile.")) from None
         settings.sim_profile()  # names the valid profiles if this one is unknown, checks the delay
         if settings.track.scale <= 0 or not math.isfinite(settings.track.scale):
             raise ConfigError(f"track.scale must be a positive number, got {settings.track.scale!r}")
@@ -110,8 +135,19 @@ class RacecarSettings:
 
     def sim_profile(self) -> SimProfile:
         """The simulator generation, with its steering delay unless the config sets one."""
-        profile = SimProfile.named(self.profile)
+        profile = SimProfile.named(self.simulator)
         return profile if self.steer_delay is None else replace(profile, steer_delay_steps=self.steer_delay)
+
+    def curvature_speed(self, v_min: float, v_max: float) -> CurvatureSpeed:
+        """The curvature speed map between ``v_min`` and ``v_max``, smoothed as configured."""
+        return CurvatureSpeed(v_min, v_max, window=self.speed_window, window_unit=self.speed_window_unit,
+                              edges=self.speed_edges)
+
+
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where} must be a number, got {value!r}")
+    return float(value)
 
 
 def vehicle_for(params: Any) -> VehicleParams:
@@ -124,15 +160,17 @@ def speed_for(settings: RacecarSettings, params: Any) -> SpeedParams:
     if settings.speed_kind == "friction":
         return FrictionSpeed(settings.a_lat, settings.a_accel, settings.a_brake, float(params["v_max"]),
                              float(params["v_min"]))
-    return CurvatureSpeed(float(params["v_min"]), float(params["v_max"]), window=settings.speed_window)
+    return settings.curvature_speed(float(params["v_min"]), float(params["v_max"]))
 
 
 def controller_for(settings: RacecarSettings, params: Any) -> ControllerConfig:
     if settings.controller == "pure_pursuit":
         return PurePursuit(lookahead=float(params["lookahead"]))
+    paper = settings.controller_variant == "paper"
     if settings.controller == "stanley":
-        return Stanley(k=float(params["k"]), softening=settings.softening)
-    return LQR(**{k: float(params[k]) for k in CONTROLLER_PARAMS["lqr"]})
+        return PaperStanley(k=float(params["k"])) if paper else Stanley(k=float(params["k"]), softening=settings.softening)
+    gains = {k: float(params[k]) for k in CONTROLLER_PARAMS["lqr"]}
+    return PaperLQR(**gains) if paper else LQR(**gains)
 
 
 def metrics_of(result: RolloutResult) -> dict[str, float]:
@@ -188,6 +226,8 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
     table = dict(config["system"].get("params") or {})
     expected_controller = CONTROLLER_PARAMS[settings.controller]
     control = dict((config.get("controller") or {}).get("params") or {})
+    if settings.controller == "stanley" and isinstance(control.get("k"), Mapping):
+        control["k"] = stanley_bounds(settings.profile, control["k"])
     _check_names(table, SYSTEM_PARAMS, "system.params")
     _check_names(control, expected_controller, "controller.params")
     overlap = set(table) & set(control)

@@ -191,7 +191,7 @@ def test_curvature_map_is_the_papers():
 def test_curvature_profile_on_a_straight_is_v_max_and_in_a_hairpin_near_v_min():
     kappa = np.zeros(1000)
     kappa[400:600] = -1 / 0.5  # a very tight 20 m long corner
-    v = speed_profile(kappa, 0.1, CurvatureSpeed(v_min=1.5, v_max=6.0, window=2.0))
+    v = speed_profile(kappa, 0.1, CurvatureSpeed(v_min=1.5, v_max=6.0, window=2.0, window_unit="m"))
     assert np.all(v[:350] == pytest.approx(6.0)) and np.all(v[650:] == pytest.approx(6.0))
     assert v[500] == pytest.approx(1.5, abs=0.01)
     assert window_points(2.0, 0.1, 1000) == 21 and window_points(0.0, 0.1, 1000) == 1

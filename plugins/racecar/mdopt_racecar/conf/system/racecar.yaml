@@ -8,19 +8,24 @@ defaults:
   - _self_
 
 name: racecar
-profile: current         # simulator generation: current (RK4, k=10) or paper2021 (Euler, k=2)
+profile: current         # current (mdopt's set-up) or paper2021 (the paper's code's); sets every null below
+simulator: null          # gym generation: current (RK4, k=10) or paper2021 (Euler, k=2); null: the profile's
 steer_delay: null        # steps the steering command is delayed; null: the gym's 2
 laps: 2
 time_limit: 240.0        # seconds; a candidate still driving then has timed out
 control_points: 100      # race-line control points (the paper's code: 100 on Spielberg, 110 on Monza)
 speed_profile:
   kind: curvature        # curvature (the paper's map from v_min/v_max) or friction (v_max with acceleration limits)
-  window: 2.0            # metres of the wrap-around moving average (curvature)
+  window: null           # moving average of the map (curvature); null: the profile's, 0.05 of the lap
+  window_unit: null      # lap (window is a fraction of the lap) or m (metres); set with window
+  edges: null            # wrap (round the lap) or pad (the paper's end padding); null: the profile's
   a_lat: 8.0             # m/s^2 (friction)
   a_accel: 6.0           # m/s^2 (friction)
   a_brake: 8.0           # m/s^2 (friction)
-penalty: progress        # progress: worse the less of the laps was covered; flat: the run's flat penalty
+penalty: null            # progress: worse the less of the laps was covered; flat: the run's flat penalty; null: the profile's
 line_margin: 0.0         # metres the race line must keep from the track edges to be valid
+raceline:
+  construction: null     # offset (centerline plus smooth offsets) or paper (the paper's spline); null: the profile's
 
 params:
   mass:     {subspace: physical, lower: "${bounds.mass.0}",  upper: "${bounds.mass.1}",  init: 3.74}
