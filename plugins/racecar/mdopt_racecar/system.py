@@ -98,8 +98,11 @@ class RacecarSettings:
         variant = controller.get("variant")
         if variant is not None and name not in VARIANT_CONTROLLERS:
             raise ConfigError(f"controller.variant applies to {' and '.join(VARIANT_CONTROLLERS)}, not to {name}")
-        if speed.get("window_unit") is not None and speed.get("window") is None:
+        unit = speed.get("window_unit")
+        if unit is not None and speed.get("window") is None:
             raise ConfigError("system.speed_profile.window_unit needs system.speed_profile.window set as well")
+        if "window_unit" not in speed and speed.get("window") is not None:
+            unit = "m"  # a run recorded before window_unit existed, when the window was in metres
         raceline = system.get("raceline") or {}
         settings = cls(
             track=TrackSource(str(track.get("name", "spielberg")), track.get("path"), float(track.get("scale", 1.0))),
@@ -114,7 +117,7 @@ class RacecarSettings:
             speed_kind=check_choice(speed.get("kind", "curvature"), SPEED_PROFILES, "system.speed_profile.kind"),
             speed_window=_number(choice(profile, "speed_profile.window", speed.get("window")),
                                  "system.speed_profile.window"),
-            speed_window_unit=resolve(profile, "speed_profile.window_unit", speed.get("window_unit"), WINDOW_UNITS),
+            speed_window_unit=resolve(profile, "speed_profile.window_unit", unit, WINDOW_UNITS),
             speed_edges=resolve(profile, "speed_profile.edges", speed.get("edges"), EDGES),
             a_lat=float(speed.get("a_lat", 8.0)),
             a_accel=float(speed.get("a_accel", 6.0)),

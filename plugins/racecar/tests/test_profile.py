@@ -99,6 +99,14 @@ def test_the_window_and_stanley_bounds_switch_on_their_own():
     assert k_range("system.profile=paper2021", "controller.variant=mdopt") == (5.0, 10.0, 7.5)
 
 
+def test_a_run_recorded_before_window_unit_keeps_its_window_in_metres():
+    config = compose_config()
+    del config["system"]["speed_profile"]["window_unit"]
+    config["system"]["speed_profile"]["window"] = 2.0
+    old = RacecarSettings.from_config(config)
+    assert (old.speed_window, old.speed_window_unit) == (2.0, "m")
+
+
 def test_paper_controllers_drive_the_centerline_for_two_laps():
     for controller, values in (("stanley", {"k": 7.5}), ("lqr", {})):
         config = compose_config("system.profile=paper2021", f"controller={controller}")
