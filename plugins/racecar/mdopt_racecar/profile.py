@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .speed_profile import CurvatureSpeed
 

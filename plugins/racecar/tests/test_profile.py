@@ -143,6 +143,7 @@ def test_the_lqr_variants_are_distinct_kernels():
 
 
 @pytest.mark.slow
+@pytest.mark.e2e
 def test_paper2021_runs_from_the_cli_and_replays_the_same(tmp_path):
     done = mdopt(tmp_path, "system=racecar", "system.profile=paper2021", "controller=lqr", "budget=8",
                  "num_workers=4", "tracking=none")
@@ -156,6 +157,7 @@ def test_paper2021_runs_from_the_cli_and_replays_the_same(tmp_path):
     assert again == first and len(first) > 1000
 
 
+@pytest.mark.e2e
 def test_a_bad_profile_item_is_one_line_from_the_cli(tmp_path):
     done = mdopt(tmp_path, "system=racecar", "system.speed_profile.edges=mirror", "tracking=none")
     assert done.returncode == 2 and "Traceback" not in done.stderr

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 from numba import njit
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from ._config import ControllerConfig, KernelInputs, check_positive
 from ._path import P_KAPPA, P_PSI, P_V, P_X, P_Y, nearest_local, wrap_angle
