@@ -123,9 +123,9 @@ def command_lines() -> list[tuple[str, str]]:
 
 
 def test_command_lines_name_what_mdopt_lists() -> None:
-    names = listed_names()
+    names, lines = listed_names(), command_lines()
     wrong = []
-    for where, line in command_lines():
+    for where, line in lines:
         words = line.split("#")[0].replace("'", " ").split()
         if words and "=" not in words[0] and not words[0].startswith("-") and words[0] not in names[None]:
             wrong.append(f"{where}: no command {words[0]!r}")
@@ -134,7 +134,7 @@ def test_command_lines_name_what_mdopt_lists() -> None:
             for option in value.split(",") if key in names and value else ():
                 if option not in names[key]:
                     wrong.append(f"{where}: {key}={option} is not one of {sorted(names[key])}")
-    assert len(command_lines()) > 20 and not wrong, "\n".join(wrong)
+    assert len(lines) > 20 and not wrong, "\n".join(wrong)
 
 
 # -- the plugin guide --------------------------------------------------------------------------
