@@ -59,3 +59,7 @@ class StorageError(MdoptError, OSError):
         if isinstance(error, StorageError):
             return error
         return cls(f"{(error.strerror or type(error).__name__).lower()} {doing}")
+
+
+class FetchError(MdoptError, OSError):
+    """A data file could not be downloaded, or what was downloaded failed its checksum."""

@@ -116,6 +116,6 @@ def best_artifacts(settings: Any, params: Any, out_dir: str | Path) -> list[str]
     out = Path(out_dir)
     line, result = replay(settings, params)
     csv_path = write_trajectory(result, out / TRAJECTORY)
-    title = f"{settings.track.name} · {settings.controller} · {describe(result)}"
+    title = f"{line.track.name} · {settings.controller} · {describe(result)}"  # the track driven, not its group
     picture = draw(line, result, out / PICTURE, title)
     return [str(csv_path), str(picture)]

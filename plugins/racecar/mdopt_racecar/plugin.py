@@ -1,4 +1,4 @@
-"""The race car's registration with mdopt: the system and its replay and minimum-curvature commands."""
+"""The race car's registration with mdopt: the system and its commands (replay, minimum curvature, tracks)."""
 
 from __future__ import annotations
 
@@ -24,6 +24,12 @@ def _report_figures(bests: Any, out_dir: str) -> list[str]:
     from .report_figures import report_figures
 
     return report_figures(bests, out_dir)
+
+
+def _tracks(argv: list[str]) -> int:
+    from .track_list import main
+
+    return main(argv)
 
 
 RACECAR = System(
@@ -52,3 +58,5 @@ def register_commands(register: Callable[[Command], None]) -> None:
                      _replay))
     register(Command("racecar-mincurv", "the minimum-curvature race line on a track, its lap time and LQR laps",
                      _mincurv))
+    register(Command("racecar-tracks", "list the built-in and catalogue tracks, their lengths, and which are cached",
+                     _tracks))

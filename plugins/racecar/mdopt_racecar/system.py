@@ -31,7 +31,7 @@ from .profile import check_choice, check_profile, choice, resolve, stanley_bound
 from .raceline import RaceLine, RaceLineLimits
 from .rollout import Rollout, RolloutResult, check_length
 from .speed_profile import EDGES, WINDOW_UNITS, CurvatureSpeed, FrictionSpeed, SpeedParams
-from .track import Track, load_track, load_track_csv
+from .track_source import TrackSource
 from .vehicle import VehicleParams
 
 #: The car's wheelbase, lf + lr, which the paper's code holds fixed while lf moves.
@@ -46,20 +46,6 @@ VARIANT_CONTROLLERS = ("stanley", "lqr")
 SIMULATORS = tuple(SimProfile.PROFILES)
 RACELINE_CONSTRUCTIONS = ("offset", "paper")
 METRICS = ("lap_1", "lap_2", "collision", "progress", "max_abs_beta", "max_lat_accel", "mean_speed", "steps")
-
-
-@dataclass(frozen=True)
-class TrackSource:
-    """Where the track comes from: a shipped name, or a centerline CSV with a scale."""
-
-    name: str
-    path: str | None = None
-    scale: float = 1.0
-
-    def load(self) -> Track:
-        if self.path:
-            return load_track_csv(self.path, self.scale)
-        return load_track(self.name, self.scale)
 
 
 @dataclass(frozen=True)
@@ -105,7 +91,7 @@ class RacecarSettings:
             unit = "m"  # a run recorded before window_unit existed, when the window was in metres
         raceline = system.get("raceline") or {}
         settings = cls(
-            track=TrackSource(str(track.get("name", "spielberg")), track.get("path"), float(track.get("scale", 1.0))),
+            track=TrackSource.from_config(track),
             controller=name,
             controller_variant=resolve(profile, "controller.variant", variant, VARIANTS),
             softening=float(controller.get("softening", 1.0)),
@@ -132,8 +118,6 @@ class RacecarSettings:
         except ConfigError as err:  # named as the config spells it
             raise ConfigError(str(err).replace("CurvatureSpeed.", "system.speed_profile.")) from None
         settings.sim_profile()  # names the valid profiles if this one is unknown, checks the delay
-        if settings.track.scale <= 0 or not math.isfinite(settings.track.scale):
-            raise ConfigError(f"track.scale must be a positive number, got {settings.track.scale!r}")
         return settings
 
     def sim_profile(self) -> SimProfile:

@@ -281,4 +281,5 @@ def load_track(name_or_path: str | Path, scale: float = 1.0) -> Track:
 
 
 def _unknown(name: str) -> str:
-    return f"unknown track {name!r}; choose one of: {', '.join(track_names())}, or give a .csv or .yaml path"
+    return (f"unknown track {name!r}; choose one of: {', '.join(track_names())}, or give a .csv or .yaml path "
+            "(real circuits: track=f1tenth or track=tum with track.name=NAME)")

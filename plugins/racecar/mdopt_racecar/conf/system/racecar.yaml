@@ -2,7 +2,7 @@
 # for the time of two laps. Bounds are the paper's code's (bounds=relaxed for the paper's
 # relaxed ones); override any of them, e.g. system.params.mass.upper=5.
 defaults:
-  - /track@_global_.track: spielberg          # spielberg, silverstone, monza, or track.path=FILE.csv
+  - /track@_global_.track: spielberg          # spielberg, silverstone, monza; f1tenth or tum (track.name=NAME); or track.path=FILE.csv
   - /controller@_global_.controller: pure_pursuit  # pure_pursuit, stanley, lqr
   - /bounds@_global_.bounds: paper             # paper, relaxed
   - _self_
