@@ -4,7 +4,8 @@ Two public collections, each pinned at one commit so that a name always means th
 
 * ``f1tenth``: the F1TENTH racetracks (github.com/f1tenth/f1tenth_racetracks, GPL-3.0), at
   car scale; centerlines ``NAME/NAME_centerline.csv`` (the folder of ``MexicoCity`` is
-  ``Mexico City``) and race lines ``NAME/NAME_raceline.csv`` in the TUM raceline format.
+  ``Mexico City``) and race lines ``NAME/NAME_raceline.csv`` in the TUM raceline format
+  (Melbourne's is ``Melbourne/Melbourne_map_raceline.csv``).
 * ``tum``: the TUM racetrack-database (github.com/TUMFTM/racetrack-database, LGPL-3.0), at
   full scale; centerlines ``tracks/NAME.csv``.
 
@@ -129,6 +130,7 @@ class Catalogue:
     raceline_pattern: str | None = None
     racelines: Mapping[str, str] = field(default_factory=dict)
     folders: Mapping[str, str] = field(default_factory=dict)
+    raceline_paths: Mapping[str, str] = field(default_factory=dict)
 
     @property
     def names(self) -> list[str]:
@@ -154,7 +156,8 @@ class Catalogue:
             raise ConfigError(f"the {self.name} catalogue has no race lines; "
                               f"race lines come from: {', '.join(n for n, c in CATALOGUES.items() if c.racelines)}")
         track = self.lookup(name)
-        return self._file(track, "raceline", self.raceline_pattern, self.racelines.get(track))
+        pattern = self.raceline_paths.get(track, self.raceline_pattern)
+        return self._file(track, "raceline", pattern, self.racelines.get(track))
 
     def _file(self, track: str, kind: str, pattern: str, sha256: str | None) -> RemoteFile:
         path = pattern.format(name=track, folder=self.folders.get(track, track))
@@ -178,6 +181,7 @@ CATALOGUES: dict[str, Catalogue] = {
         raceline_pattern="{folder}/{name}_raceline.csv",
         racelines=F1TENTH_RACELINES,
         folders={"MexicoCity": "Mexico City"},
+        raceline_paths={"Melbourne": "Melbourne/Melbourne_map_raceline.csv"},  # the repository's own name for it
     ),
     "tum": Catalogue(
         name="tum",

@@ -141,12 +141,18 @@ def test_every_f1tenth_name_maps_to_its_file_at_the_pinned_commit(name):
                             f"{quote(folder)}/{name}_centerline.csv")
     assert remote.url("http://mirror/base/") == f"http://mirror/base/f1tenth/{quote(folder)}/{name}_centerline.csv"
     assert remote.sha256 == CATALOGUES["f1tenth"].centerlines[name]
+    raceline = CATALOGUES["f1tenth"].raceline(name)
+    stem = "Melbourne_map" if name == "Melbourne" else name  # the repository names Melbourne's so
+    assert raceline.path == f"{folder}/{stem}_raceline.csv"
+    assert raceline.url("http://m") == f"http://m/f1tenth/{quote(raceline.path)}"
+    assert raceline.sha256 == CATALOGUES["f1tenth"].racelines.get(name)
 
 
 @pytest.mark.parametrize("name", CATALOGUES["tum"].names)
 def test_every_tum_name_maps_to_its_file_at_the_pinned_commit(name):
     remote = CATALOGUES["tum"].centerline(name)
-    assert remote.url() == f"{GITHUB_RAW}/TUMFTM/racetrack-database/e59595d1f3573b30d1ded6a08984935b957688e0/tracks/{name}.csv"
+    commit = "e59595d1f3573b30d1ded6a08984935b957688e0"
+    assert remote.url() == f"{GITHUB_RAW}/TUMFTM/racetrack-database/{commit}/tracks/{name}.csv"
     assert remote.url("http://mirror") == f"http://mirror/tum/tracks/{name}.csv"
 
 
@@ -343,7 +349,7 @@ def mdopt(cwd: Path, env: dict[str, str], *args: str) -> subprocess.CompletedPro
 
 
 @pytest.mark.slow
-def test_a_run_on_a_catalogue_track_downloads_once_in_the_head_and_names_the_track(mirror, tmp_path):
+def test_a_run_on_a_catalogue_track_downloads_once_in_the_head_and_replays_from_the_cache(mirror, tmp_path):
     body = centerline_csv()
     mirror.serve("f1tenth", CATALOGUES["f1tenth"].centerline("Spielberg").path, body)
     env = {"MDOPT_TRACKS_URL": mirror.base, "MDOPT_DATA_DIR": str(tmp_path / "cache")}
@@ -356,6 +362,9 @@ def test_a_run_on_a_catalogue_track_downloads_once_in_the_head_and_names_the_tra
     assert config["track"]["catalogue"] == "f1tenth" and config["track"]["name"] == "Spielberg"
     assert 0 < yaml.safe_load((run_dir / "best.yaml").read_text())["objective"] < 240
     assert (run_dir / "race.png").stat().st_size > 10_000
+    replay = mdopt(tmp_path, env, "racecar-replay", str(run_dir), "--out", str(tmp_path / "again"))
+    assert replay.returncode == 0, replay.stderr
+    assert (tmp_path / "again" / "race.png").exists() and len(mirror.requests) == 1  # from the cache
 
 
 def test_an_unknown_catalogue_name_exits_2_with_one_line_before_any_run_directory(tmp_path):
