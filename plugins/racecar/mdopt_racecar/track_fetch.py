@@ -119,11 +119,14 @@ def _explain(error: Exception, remote: RemoteFile, url: str, target: Path, expec
         return FetchError(f"{remote.label} from {url} has SHA-256 {got}, expected {expected}; not kept"
                           f"{_remove(target)}. If the file is right, give its hash (for a centerline: "
                           "track.sha256=HEX)")
-    if isinstance(error, (requests.RequestException, OSError)):
+    if isinstance(error, requests.RequestException):
         # a cached file pooch tried to replace did not match its hash: do not leave it to be used
         return FetchError(f"cannot download {remote.label} from {url}: {_reason(error)}{_remove(target)}; "
                           f"offline, save {remote.upstream} as {target} by hand (or set {TRACKS_URL_ENV} "
                           "to a mirror)")
+    if isinstance(error, OSError):
+        return FetchError(f"cannot write {remote.label} to the track cache {target.parent}: "
+                          f"{error.strerror or error}; set {DATA_DIR_ENV} to a writable directory")
     return error
 
 

@@ -244,6 +244,14 @@ def test_an_unreachable_mirror_fails_within_ten_seconds(tmp_path, monkeypatch):
     assert time.monotonic() - start < 10 and "by hand" in str(error.value)
 
 
+def test_a_cache_that_cannot_be_written_is_named(tmp_path, monkeypatch):
+    blocked = tmp_path / "file"
+    blocked.write_text("a file where the cache directory should be")
+    monkeypatch.setenv("MDOPT_DATA_DIR", str(blocked))
+    with pytest.raises(FetchError, match=f"cannot write f1tenth centerline Spa to the track cache {blocked}/"):
+        fetch(CATALOGUES["f1tenth"].centerline("Spa"))
+
+
 @pytest.mark.slow
 def test_a_mirror_that_never_answers_times_out_within_ten_seconds(tmp_path, monkeypatch):
     with socket.socket() as silent:
