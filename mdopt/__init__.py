@@ -10,6 +10,7 @@ tests may use :mod:`mdopt.testing` too). Every other module is internal.
 from .errors import (
     ConfigError,
     EvaluationError,
+    FetchError,
     MdoptError,
     OptimizerError,
     PluginError,
@@ -40,6 +41,7 @@ __all__ = [
     "Command",
     "ConfigError",
     "EvaluationError",
+    "FetchError",
     "Evaluator",
     "EvaluatorFactory",
     "Executor",

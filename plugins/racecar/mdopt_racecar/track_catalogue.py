@@ -23,7 +23,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from urllib.parse import quote
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 #: Where the raw files of a GitHub repository are served, at ``BASE/OWNER/REPO/COMMIT/PATH``.
 GITHUB_RAW = "https://raw.githubusercontent.com"

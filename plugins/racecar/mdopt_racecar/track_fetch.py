@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mdopt.errors import ConfigError, FetchError
+from mdopt import ConfigError, FetchError
 
 from .track_catalogue import RemoteFile
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from mdopt.errors import MdoptError
+from mdopt import MdoptError
 
 from .track import load_track, load_track_csv, track_names
 from .track_catalogue import CATALOGUES, Catalogue

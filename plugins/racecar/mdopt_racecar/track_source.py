@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .track import Track, load_track, load_track_csv
 from .track_catalogue import CATALOGUES, Catalogue, RemoteFile, catalogue

@@ -23,11 +23,8 @@ from urllib.parse import quote, unquote
 
 import pytest
 import yaml
-from hydra import compose, initialize_config_module
-from omegaconf import OmegaConf
 
-from mdopt.cli import register_search_path
-from mdopt.errors import ConfigError, FetchError
+from mdopt import ConfigError, FetchError, compose_config
 from mdopt_racecar.system import RacecarSettings
 from mdopt_racecar.track import load_track
 from mdopt_racecar.track_catalogue import CATALOGUES, GITHUB_RAW
@@ -323,14 +320,6 @@ def test_bad_track_settings_are_refused_before_any_download(tmp_path, monkeypatc
     assert list(tmp_path.iterdir()) == []
 
 
-def compose_track(*overrides: str) -> dict:
-    """The ``track`` section exactly as `mdopt system=racecar ...` composes it."""
-    register_search_path()
-    with initialize_config_module(config_module="mdopt.conf", version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["system=racecar", *overrides])
-    return OmegaConf.to_container(cfg, resolve=True)
-
-
 def test_both_catalogue_groups_compose_and_a_file_placed_by_hand_is_used_offline(tmp_path, monkeypatch):
     monkeypatch.setenv("MDOPT_TRACKS_URL", f"http://127.0.0.1:{closed_port()}")  # no network at all
     monkeypatch.setenv("MDOPT_DATA_DIR", str(tmp_path))
@@ -338,12 +327,12 @@ def test_both_catalogue_groups_compose_and_a_file_placed_by_hand_is_used_offline
     placed = tmp_path / "tum" / "tracks" / "Spielberg.csv"
     placed.parent.mkdir(parents=True)
     placed.write_bytes(body)
-    config = compose_track("track=tum", f"track.sha256={sha256(body)}")
+    config = compose_config(["system=racecar", "track=tum", f"track.sha256={sha256(body)}"])
     assert config["track"]["catalogue"] == "tum" and config["track"]["scale"] == 0.125
     settings = RacecarSettings.from_config(config)
     assert settings.track == TrackSource("Spielberg (tum)", str(placed), 0.125)
     assert settings.track.load().clength == pytest.approx(343.0, abs=0.5)  # 8 x 0.125: the shipped length
-    f1tenth = compose_track("track=f1tenth", "track.name=Zandvoort")["track"]
+    f1tenth = compose_config(["system=racecar", "track=f1tenth", "track.name=Zandvoort"])["track"]
     assert (f1tenth["catalogue"], f1tenth["name"], f1tenth["scale"], f1tenth["raceline"]) == (
         "f1tenth", "Zandvoort", 1.0, None)
 
@@ -357,6 +346,7 @@ def mdopt(cwd: Path, env: dict[str, str], *args: str) -> subprocess.CompletedPro
 
 
 @pytest.mark.slow
+@pytest.mark.e2e
 def test_a_run_on_a_catalogue_track_downloads_once_in_the_head_and_replays_from_the_cache(mirror, tmp_path):
     body = centerline_csv()
     mirror.serve("f1tenth", CATALOGUES["f1tenth"].centerline("Spielberg").path, body)
@@ -375,6 +365,7 @@ def test_a_run_on_a_catalogue_track_downloads_once_in_the_head_and_replays_from_
     assert (tmp_path / "again" / "race.png").exists() and len(mirror.requests) == 1  # from the cache
 
 
+@pytest.mark.e2e
 def test_an_unknown_catalogue_name_exits_2_with_one_line_before_any_run_directory(tmp_path):
     env = {"MDOPT_TRACKS_URL": f"http://127.0.0.1:{closed_port()}", "MDOPT_DATA_DIR": str(tmp_path / "cache")}
     done = mdopt(tmp_path, env, "system=racecar", "track=tum", "track.name=Suzuki", "tracking=none")
@@ -384,6 +375,7 @@ def test_an_unknown_catalogue_name_exits_2_with_one_line_before_any_run_director
     assert not (tmp_path / "outputs").exists() and not (tmp_path / "cache").exists()
 
 
+@pytest.mark.e2e
 def test_an_offline_run_exits_non_zero_naming_the_url_and_the_cache(tmp_path):
     env = {"MDOPT_TRACKS_URL": f"http://127.0.0.1:{closed_port()}", "MDOPT_DATA_DIR": str(tmp_path / "cache")}
     done = mdopt(tmp_path, env, "system=racecar", "track=f1tenth", "track.name=Sochi", "tracking=none")
@@ -394,6 +386,7 @@ def test_an_offline_run_exits_non_zero_naming_the_url_and_the_cache(tmp_path):
     assert not (tmp_path / "outputs").exists()
 
 
+@pytest.mark.e2e
 def test_racecar_tracks_lists_the_built_in_tracks_and_both_catalogues_with_the_cache(tmp_path):
     cache = tmp_path / "cache"
     placed = cache / "tum" / "tracks" / "Spielberg.csv"  # a file placed by hand, full scale as TUM's are
