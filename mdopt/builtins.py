@@ -48,6 +48,18 @@ def _ray(settings: Mapping[str, Any], num_workers: int) -> Executor:
     return build(settings, num_workers)
 
 
+def _ray_check(settings: Mapping[str, Any]) -> None:
+    from .executors.ray_executor import check
+
+    check(settings)
+
+
+def _mlflow_check(settings: Mapping[str, Any]) -> None:
+    from .tracking.mlflow_tracker import check
+
+    check(settings)
+
+
 def _no_tracker(settings: Mapping[str, Any], launch_dir: Path) -> Tracker:
     return NullTracker()
 
@@ -67,10 +79,12 @@ def register_optimizers(register: Callable[[OptimizerBackend], None]) -> None:
 def register_executors(register: Callable[[ExecutorKind], None]) -> None:
     register(ExecutorKind("serial", "one evaluation after another in the head process", _serial))
     register(ExecutorKind("local", "a pool of local worker processes", _local))
-    register(ExecutorKind("ray", "Ray actors: a local Ray instance, or a cluster with executor.address", _ray))
+    register(ExecutorKind("ray", "Ray actors: a local Ray instance, or a cluster with executor.address", _ray,
+                          _ray_check))
 
 
 @hookimpl
 def register_trackers(register: Callable[[TrackerKind], None]) -> None:
-    register(TrackerKind("mlflow", "MLflow: sqlite:///mlflow.db in the launch directory by default", _mlflow))
+    register(TrackerKind("mlflow", "MLflow: sqlite:///mlflow.db in the launch directory by default", _mlflow,
+                         _mlflow_check))
     register(TrackerKind("none", "no tracking beyond the run directory", _no_tracker))

@@ -63,3 +63,7 @@ class StorageError(MdoptError, OSError):
 
 class FetchError(MdoptError, OSError):
     """A data file could not be downloaded, or what was downloaded failed its checksum."""
+
+
+class NetworkError(MdoptError, ConnectionError):
+    """A cluster or server the config names cannot be reached; the message names the address."""

@@ -38,11 +38,14 @@ class ExecutorKind:
 
     ``build(settings, num_workers)`` makes an executor from the ``executor`` config group
     (checking the values it reads) for generations of ``num_workers`` candidates.
+    ``check(settings)``, if given, is called before any run directory exists and raises an
+    ``MdoptError`` if the settings cannot work (a cluster that does not answer, say).
     """
 
     name: str
     summary: str
     build: Callable[[Mapping[str, Any], int], Executor]
+    check: Callable[[Mapping[str, Any]], None] | None = None
 
 
 @dataclass(frozen=True)
@@ -50,12 +53,15 @@ class TrackerKind:
     """An experiment tracker (``tracking=NAME``).
 
     ``build(settings, launch_dir)`` makes one from the ``tracking`` config group;
-    ``launch_dir`` is where the command was started, for relative stores.
+    ``launch_dir`` is where the command was started, for relative stores. ``check(settings)``,
+    if given, is called before any run directory exists and raises an ``MdoptError`` if the
+    settings cannot work (a server that does not answer, say).
     """
 
     name: str
     summary: str
     build: Callable[[Mapping[str, Any], Path], Tracker]
+    check: Callable[[Mapping[str, Any]], None] | None = None
 
 
 @dataclass(frozen=True)

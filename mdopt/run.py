@@ -86,8 +86,12 @@ def prepare(config: Mapping[str, Any]) -> Prepared:
     spec = OptimizerSpec.from_config(config["optimizer"])
     backend = plugins.optimizer_backend(spec.backend)
     # Building the executor (which starts nothing yet) checks its settings before any run directory exists.
-    plugins.executor(str(config["executor"].get("name"))).build(config["executor"], settings.num_workers)
-    plugins.tracker(str(config["tracking"].get("name")))
+    executor = plugins.executor(str(config["executor"].get("name")))
+    executor.build(config["executor"], settings.num_workers)
+    tracker = plugins.tracker(str(config["tracking"].get("name")))
+    for kind, group in ((executor, "executor"), (tracker, "tracking")):
+        if kind.check is not None:
+            kind.check(config[group])  # a cluster or server it names answers, before any run directory exists
     setup = system.setup(config)
     space = setup.space.freeze(list(settings.freeze)) if settings.freeze else setup.space
     optimizer = backend.build(spec, space, settings.budget, settings.num_workers, settings.seed)

@@ -11,23 +11,75 @@ so the one that kills its worker is found; the others lose one attempt at most),
 ``eval_timeout`` is killed and its candidate recorded as failed. A replacement is sent
 work only once it has built its evaluator, so its start-up never counts against
 ``eval_timeout``. Outcomes come back in the candidates' order.
+
+Before a run starts, :func:`check_address` probes the cluster's address, so a wrong one
+fails in seconds rather than after Ray's minutes of retries. The local instance binds
+127.0.0.1 only: nothing outside the machine can reach its servers.
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import time
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from typing import Any
 
-from ..errors import ConfigError, EvaluationError
+from ..errors import ConfigError, EvaluationError, NetworkError
+from ..network import split_host_port, unreachable
 from ..system import Candidate, EvaluatorFactory, Outcome
 from .inflight import DEPTH, MAX_RETRIES, PooledExecutor
 from .settings import available_cpus, positive
 
 _START_TIMEOUT = 300.0
 _MAX_CHUNK = 8  # candidates in one call, at most
+CONNECT_TIMEOUT = 30.0  # seconds to reach executor.address before giving up
+_GCS_PORT = 6379  # Ray's defaults: a cluster's GCS, and its Ray Client server
+_CLIENT_PORT = 10001
+
+
+def check_address(address: str | None, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Raise NetworkError unless the cluster at ``address`` answers within ``timeout`` s.
+
+    ``None`` (a local instance) needs nothing; ``auto`` must find a running cluster the way
+    Ray does (``RAY_ADDRESS``, then the last ``ray start`` on this machine).
+    """
+    if address is None:
+        return
+    shown = f"executor.address={address}"
+    if address == "auto":
+        target = _running_cluster()
+        if target is None:
+            raise NetworkError(
+                f"{shown}: no running Ray cluster found on this machine (nor in RAY_ADDRESS); "
+                "start one with `ray start --head`, or leave executor.address unset for a local Ray instance"
+            )
+    else:
+        target = address
+    client = target.startswith("ray://")
+    try:
+        host, port = split_host_port(target.removeprefix("ray://"), _CLIENT_PORT if client else None)
+    except ValueError:
+        raise ConfigError(f"executor.address must be auto, ray://HOST[:PORT] or HOST:PORT, got {address!r}") from None
+    problem = unreachable(host, port, timeout)
+    if problem is not None:
+        server = "Ray Client server" if client else "Ray cluster (its GCS)"
+        raise NetworkError(
+            f"cannot reach the {server} at {host}:{port} given by {shown}: {problem}; "
+            "check that the cluster is running and the host and port are right"
+        )
+
+
+def _running_cluster() -> str | None:
+    """The address ``ray.init(address="auto")`` would join, or None if there is none."""
+    from ray._private.services import get_ray_address_from_environment
+
+    try:
+        return get_ray_address_from_environment("auto", None)
+    except ConnectionError:
+        return None
 
 
 class _Worker:
@@ -84,14 +136,15 @@ class RayExecutor(PooledExecutor):
 
         if not ray.is_initialized():
             # "local", not None: None would join a cluster named by RAY_ADDRESS or a past `ray start`.
-            ray.init(
-                address=self._address or "local",
-                num_cpus=None if self._address else self._num_cpus,
-                include_dashboard=False,
-                logging_level=logging.WARNING,
-                log_to_driver=True,
-                configure_logging=True,
-            )
+            with _loopback_only(self._address is None):
+                ray.init(
+                    address=self._address or "local",
+                    num_cpus=None if self._address else self._num_cpus,
+                    include_dashboard=False,
+                    logging_level=logging.WARNING,
+                    log_to_driver=True,
+                    configure_logging=True,
+                )
             self._started_ray = self._address is None
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.parallelism = max(1, min(cpus, self._max_actors))
@@ -217,13 +270,51 @@ class RayExecutor(PooledExecutor):
 def build(settings: Mapping[str, Any], num_workers: int) -> RayExecutor:
     """``executor=ray``: ``address`` (null: a local Ray instance for the run), ``num_cpus`` of
     that instance (default: the CPUs available), ``eval_timeout`` in seconds."""
-    address = settings.get("address")
-    if address is not None and not isinstance(address, str):
-        raise ConfigError(f"executor.address must be 'auto', ray://HOST:PORT or null, got {address!r}")
     return RayExecutor(
-        num_workers, address=address, num_cpus=positive(settings, "num_cpus", integer=True) or available_cpus(),
+        num_workers, address=_address(settings), num_cpus=positive(settings, "num_cpus", integer=True) or available_cpus(),
         eval_timeout=positive(settings, "eval_timeout"),
     )
+
+
+def check(settings: Mapping[str, Any]) -> None:
+    """``executor=ray`` before any run starts: the cluster at ``address``, if one is named,
+    answers within ``connect_timeout`` seconds."""
+    check_address(_address(settings), positive(settings, "connect_timeout") or CONNECT_TIMEOUT)
+
+
+def _address(settings: Mapping[str, Any]) -> str | None:
+    address = settings.get("address")
+    if address is not None and not isinstance(address, str):
+        raise ConfigError(f"executor.address must be 'auto', ray://HOST:PORT, HOST:PORT or null, got {address!r}")
+    return address
+
+
+@contextmanager
+def _loopback_only(local: bool) -> Iterator[None]:
+    """A local instance started inside this block has 127.0.0.1 as its node address.
+
+    Ray binds its servers (GCS, raylet, workers, agents) to the node's address, which on
+    Linux is the machine's outward one; ``_node_ip_address="127.0.0.1"`` is turned back into
+    that. Ray's single-machine mode (its default on macOS and Windows, switched by
+    ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER``) takes the loopback address instead: it is set
+    for the driver, read when Ray is imported, and for the processes Ray starts.
+    """
+    if not local:
+        yield
+        return
+    import ray._private.ray_constants as constants
+
+    variable = constants.ENABLE_RAY_CLUSTERS_ENV_VAR
+    saved_env, saved_flag = os.environ.get(variable), constants.ENABLE_RAY_CLUSTER
+    os.environ[variable], constants.ENABLE_RAY_CLUSTER = "0", False
+    try:
+        yield
+    finally:
+        constants.ENABLE_RAY_CLUSTER = saved_flag
+        if saved_env is None:
+            os.environ.pop(variable, None)
+        else:
+            os.environ[variable] = saved_env
 
 
 def _worker_lost() -> tuple[type[Exception], ...]:

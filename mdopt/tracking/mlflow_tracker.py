@@ -7,7 +7,8 @@ loop can run thousands of evaluations a second, and the history file already hol
 row, so nothing is lost if the process dies between two flushes. Once writing them costs
 more than ``OFFLOAD_SHARE`` of the run's time (a fast evaluator with small generations),
 the batches go to a child process that writes them (:mod:`.metric_writer`), and the loop
-no longer waits for the store.
+no longer waits for the store. :func:`check` tries a tracking URI before the run starts:
+MLflow itself retries an unreachable server for minutes.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ _FLUSH_SECONDS = 1.0
 OFFLOAD_SHARE = 0.05  # of the run's time spent writing metrics, beyond which a child process writes them
 _BATCH = 100  # MLflow's limit of params per log_batch call
 _PARAM_VALUE_LIMIT = 6000
+CONNECT_TIMEOUT = 10.0  # seconds for a tracking server to answer before the run is refused
 
 
 def default_uri(launch_dir: Path) -> str:
@@ -148,10 +150,52 @@ class MlflowTracker(Tracker):
             self._client.set_terminated(self.run_id, status=status)
 
 
-def build(settings: Mapping[str, Any], launch_dir: Path) -> MlflowTracker:
+def _uri(settings: Mapping[str, Any]) -> str | None:
     uri = settings.get("uri")
     if uri is not None and (not isinstance(uri, str) or not uri):
         raise ConfigError(f"tracking.uri must be a tracking URI string, got {uri!r}")
+    return uri
+
+
+def check(settings: Mapping[str, Any]) -> None:
+    """Refuse a tracking URI of a scheme MLflow does not know, or a server that does not answer.
+
+    Nothing is created: a database or file store is made by the run itself.
+    """
+    from urllib.parse import urlsplit
+
+    uri = _uri(settings)
+    if uri is None:
+        return
+    timeout = settings.get("connect_timeout")
+    if timeout is None:
+        timeout = CONNECT_TIMEOUT
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or timeout <= 0:
+        raise ConfigError(f"tracking.connect_timeout must be a positive number of seconds, got {timeout!r}")
+    from mlflow.exceptions import MlflowException
+    from mlflow.tracking._tracking_service.utils import _tracking_store_registry as stores
+
+    try:
+        stores.get_store_builder(uri)
+    except MlflowException:
+        schemes = ", ".join(sorted(s for s in getattr(stores, "_registry", {}) if s))
+        raise ConfigError(
+            f"tracking.uri {uri!r} has a scheme MLflow does not know; use one of: {schemes} (or leave it unset)"
+        ) from None
+    if urlsplit(uri).scheme in ("http", "https"):
+        from ..errors import NetworkError
+        from ..network import http_unreachable
+
+        problem = http_unreachable(f"{uri.rstrip('/')}/health", timeout)
+        if problem is not None:
+            raise NetworkError(
+                f"cannot reach the MLflow tracking server at tracking.uri={uri}: {problem}; "
+                "check that the server is running and the address, or leave tracking.uri unset for mlflow.db here"
+            )
+
+
+def build(settings: Mapping[str, Any], launch_dir: Path) -> MlflowTracker:
+    uri = _uri(settings)
     artifact_root = launch_dir / "mlruns" if uri is None else None
     uri = uri or default_uri(launch_dir)
     database = sqlite_path(uri)
