@@ -1,0 +1,39 @@
+"""The three distributions build without a warning and ship every config and track file."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+# distribution directory -> (wheel name prefix, {source directory: its place in the wheel})
+DISTRIBUTIONS = {
+    ".": ("mdopt-", {"conf": "mdopt/conf"}),
+    "plugins/uav_stub": ("mdopt_uav_stub-", {"mdopt_uav_stub": "mdopt_uav_stub"}),
+    "plugins/racecar": ("mdopt_racecar-", {"mdopt_racecar": "mdopt_racecar"}),
+}
+
+
+@pytest.mark.slow
+def test_the_wheels_build_quietly_with_every_data_file(tmp_path):
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--disable-pip-version-check", "--no-deps", "-w", str(tmp_path),
+         *DISTRIBUTIONS],
+        cwd=ROOT, capture_output=True, text=True, timeout=600,
+    )
+    output = done.stdout + done.stderr
+    assert done.returncode == 0, output
+    warnings = [line for line in output.splitlines() if "warning" in line.lower()]
+    assert not warnings, "\n".join(warnings)
+    for directory, (prefix, places) in DISTRIBUTIONS.items():
+        (wheel,) = tmp_path.glob(f"{prefix}*.whl")
+        shipped = set(zipfile.ZipFile(wheel).namelist())
+        for source, place in places.items():
+            data = [p.relative_to(ROOT / directory / source) for p in (ROOT / directory / source).rglob("*.yaml")]
+            assert data, f"no data files found under {directory}/{source}"
+            missing = sorted(str(p) for p in data if f"{place}/{p.as_posix()}" not in shipped)
+            assert not missing, f"{wheel.name} lacks {missing}"
