@@ -45,12 +45,45 @@ def setup() -> None:
     fingerprint = _fingerprint()
     if STAMP.exists() and STAMP.read_text() == fingerprint:
         return
-    pip = [str(BIN / "python"), "-m", "pip", "install", "--disable-pip-version-check"]
-    subprocess.run([*pip, "--quiet", "--upgrade", "pip"], check=True, cwd=ROOT)
-    print("installing mdopt and its plugins (the first time takes a few minutes)", flush=True)
-    subprocess.run([*pip, "--quiet", *PACKAGES], check=True, cwd=ROOT)
-    subprocess.run([*pip, "--quiet", "--no-deps", *NO_DEPS], check=True, cwd=ROOT)
+    pip = [str(BIN / "python"), "-m", "pip", "install", "--disable-pip-version-check", "--progress-bar", "off"]
+    _install([*pip, "--upgrade", "pip"], "updating pip")
+    _install([*pip, *PACKAGES], "installing mdopt and its plugins (the first time takes a few minutes)")
+    _install([*pip, "--no-deps", *NO_DEPS], "installing the minimum-curvature reference")
     STAMP.write_text(fingerprint)
+
+
+# pip's output line prefixes -> the stage of the install they begin
+_STAGES = (
+    ("Collecting ", "collecting"), ("Obtaining ", "collecting"), ("Requirement already satisfied", "collecting"),
+    ("Building ", "building"), ("Installing collected packages", "installing"),
+)
+
+
+def _install(command: list[str], title: str) -> None:
+    """Run pip showing one line per stage, with a count of the packages collected.
+
+    pip's own output is hundreds of lines; it is kept and printed whole only if pip fails.
+    """
+    print(title, flush=True)
+    process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log: list[str] = []
+    stage, collected = "", 0
+    for line in process.stdout:  # type: ignore[union-attr]
+        log.append(line)
+        now = next((name for prefix, name in _STAGES if line.startswith(prefix)), stage)
+        if now == "collecting" and line.startswith(("Collecting ", "Obtaining ")):
+            collected += 1
+            if collected % 25 == 0:
+                print(f"  {collected} packages so far...", flush=True)
+        if now != stage:
+            if stage == "collecting":
+                print(f"  {collected} packages collected", flush=True)
+            stage = now
+            print(f"  {stage}...", flush=True)
+    if process.wait() != 0:
+        sys.stdout.write("".join(log))
+        sys.exit(f"dev.py: pip failed (exit {process.returncode}); its output is above")
+    print("  done", flush=True)
 
 
 def main(argv: list[str]) -> int:

@@ -11,7 +11,7 @@ num_workers: 8           # candidates per generation, evaluated in parallel (Nev
 seed: 0                  # one seed for the optimiser and every evaluation
 penalty: 99999.0         # told to the optimiser for infeasible or failed candidates (TunerCar's flat penalty)
 max_failure_rate: 0.5    # stop if more than this fraction of a generation's evaluations fail
-progress: auto           # auto (a live line on a terminal, log lines otherwise), live, plain, none
+progress: auto           # auto (a progress bar on a terminal, log lines otherwise), live, plain, none
 checkpoint_interval: 1.0 # seconds between checkpoints (0: after every generation); one is always written at the end
 resume: null             # a run directory to continue from its checkpoint
 experiment: null         # set by +experiment=NAME (conf/experiment/): its name and the paper's figures

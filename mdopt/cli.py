@@ -11,15 +11,19 @@ then runs with what was prepared for it: its system is set up and its optimiser 
 from __future__ import annotations
 
 import json
+import math
 import re
 import sys
+import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from . import rundir
 from . import resume as resuming
 from .errors import ConfigError, MdoptError
+from .sweep_summary import JobSummary, job_label, table
 
 if TYPE_CHECKING:
     from .run import Prepared
@@ -272,24 +276,47 @@ def _all_groups() -> list[str]:
 # -- the Hydra task -------------------------------------------------------------------------
 
 
+@dataclass
+class _Sweep:
+    """The jobs of this command's sweep: how many were validated, and each one's summary once it ended."""
+
+    total: int | None = None
+    finished: list[JobSummary] = field(default_factory=list)
+
+
+_SWEEP = _Sweep()
+
+
 def _task(cfg: Any) -> float | None:
     from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
     from hydra.utils import get_original_cwd
     from omegaconf import OmegaConf
 
     from .run import run, summary
 
     config = OmegaConf.to_container(cfg, resolve=True)
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra_config = HydraConfig.get()
+    run_dir = Path(hydra_config.runtime.output_dir)
     prepared = _PREPARED.pop(_job_key(config), None)  # type: ignore[arg-type]
+    number = hydra_config.job.num if hydra_config.mode == RunMode.MULTIRUN else None
+    job = "" if number is None else job_label(number, _SWEEP.total) if _SWEEP.total else f"job {number + 1}"
+    started = time.monotonic()
     try:
-        result = run(config, run_dir, launch_dir=Path(get_original_cwd()), prepared=prepared)  # type: ignore[arg-type]
+        result = run(config, run_dir, launch_dir=Path(get_original_cwd()), prepared=prepared,  # type: ignore[arg-type]
+                     job=job)
     except MdoptError as error:
         _fail(str(error), EXIT_FAILED)
     except KeyboardInterrupt:
         print(f"mdopt: interrupted; outputs so far are in {run_dir}", file=sys.stderr)
         sys.exit(EXIT_INTERRUPTED)
     print(summary(result))
+    if number is not None:
+        feasible = sum(s.n_feasible for s in result.stats) / result.evaluations if result.evaluations else math.nan
+        _SWEEP.finished.append(JobSummary(
+            number, tuple(hydra_config.overrides.task), result.best.outcome.objective if result.best else None,
+            feasible, time.monotonic() - started, result.run_dir, result.status,
+        ))
     if result.status == "KILLED":  # stopped by Ctrl-C after the generation in flight
         print(f"mdopt: interrupted; resume with resume={result.run_dir}", file=sys.stderr)
         sys.exit(EXIT_INTERRUPTED)
@@ -321,7 +348,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             # Continue in the run's own directory, and leave its .hydra record of how it began as it is.
             arguments = [*flags, *overrides, f"hydra.run.dir={resume}", "hydra.output_subdir=null"]
         if all(flag in _MULTIRUN for flag in flags):  # other Hydra flags: let Hydra handle them as it does
-            validate(overrides, multirun=bool(flags))
+            _SWEEP.total = validate(overrides, multirun=bool(flags))
             if resume in (None, "", "null"):
                 arguments.append(_own_directory(overrides, multirun=bool(flags)))
             else:
@@ -332,3 +359,5 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     sys.argv = [sys.argv[0], *arguments]
     hydra.main(version_base="1.3", config_path=f"pkg://{CONFIG_MODULE}", config_name=CONFIG_NAME)(_task)()
+    if _SWEEP.finished:
+        print(table(_SWEEP.finished, Path.cwd()))

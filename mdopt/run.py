@@ -140,16 +140,18 @@ class OpenRun:
 
 
 def run(
-    config: Mapping[str, Any], run_dir: Path, launch_dir: Path | None = None, prepared: Prepared | None = None
+    config: Mapping[str, Any], run_dir: Path, launch_dir: Path | None = None, prepared: Prepared | None = None,
+    job: str = "",
 ) -> RunResult:
     """Run one optimisation from a plain config, writing its outputs into ``run_dir``.
 
     With ``resume`` set in the config, continue the run in that directory instead, from its
     checkpoint. Ctrl-C stops after the generation in flight (status KILLED); a second one
     stops at once. ``prepared``, if given, is ``prepare(config)`` done already (the CLI
-    prepares every job of a sweep before the first starts).
+    prepares every job of a sweep before the first starts). ``job`` is what the progress
+    display calls the run in a sweep ("job 2/6").
     """
-    opened = open_run(prepared or prepare(config), run_dir, launch_dir or Path.cwd())
+    opened = open_run(prepared or prepare(config), run_dir, launch_dir or Path.cwd(), job)
     try:
         drive(opened)
     except KeyboardInterrupt:
@@ -172,7 +174,7 @@ def run(
     )
 
 
-def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path) -> OpenRun:
+def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path, job: str = "") -> OpenRun:
     """Make the run directory, its writers, the tracker and the executor; reload the checkpoint if resuming."""
     cfg, space, settings = prepared.config, prepared.space, prepared.settings
     previous = previous_run(prepared)
@@ -193,7 +195,8 @@ def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path) -> OpenRun:
     if state.best is not None:
         best_writer.write(state.best)
     checkpointer = Checkpointer(run_dir, run_fingerprint, tracker, history, float(settings.checkpoint_interval))
-    observers = [history, best_writer, tracker, Progress(settings.budget, settings.progress), checkpointer]
+    observers = [history, best_writer, tracker, Progress(settings.budget, settings.progress, job=job),
+                 checkpointer]
     return OpenRun(prepared, run_dir, launch_dir, public, previous, state, tracker, executor, history,
                    checkpointer, observers)
 
