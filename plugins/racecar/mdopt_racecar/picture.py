@@ -1,13 +1,15 @@
 """Replaying a candidate: its trajectory as CSV and the picture of the paper's figures.
 
-The picture shows the track boundaries and centerline, the race line with its control
-points, and the driven path coloured by speed.
+The picture shows the whole track at its own aspect ratio (asphalt, boundaries, centerline,
+the planned race line with its control points) and the driven path coloured by speed with a
+colour bar, the lap times, and zooms into the two or three slowest corners of the last lap.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -93,15 +95,145 @@ def save_figure(figure: Any, axes: Any, path: Path, title: str) -> Path:
 
 
 def draw(line: RaceLine, result: RolloutResult, path: Path, title: str) -> Path:
-    figure, axes = track_figure(line.track)
-    axes.plot(np.append(line.px, line.px[0]), np.append(line.py, line.py[0]), color="tab:blue", lw=0.8,
-              label="race line")
-    axes.scatter(line.control_points[:, 0], line.control_points[:, 1], s=6, color="tab:orange", zorder=3,
-                 label="control points")
+    import matplotlib.pyplot as plt
+
+    figure = race_figure(line, result, title)
+    figure.savefig(path)
+    plt.close(figure)
+    return path
+
+
+@dataclass(frozen=True)
+class Corner:
+    """A slow point of the last lap, zoomed into: where, how slow, and the square it shows."""
+
+    label: str
+    x: float
+    y: float
+    speed: float
+    half_size: float
+
+
+def slowest_corners(line: RaceLine, result: RolloutResult, count: int = 3) -> list[Corner]:
+    """The ``count`` slowest points of the last lap driven, each at least a few zoom windows apart.
+
+    The last lap, not the first: the car starts from rest, and the start is no corner.
+    """
     trajectory = result.trajectory
-    if trajectory is not None and len(trajectory.t) > 1:
-        speed_path(figure, axes, trajectory.x, trajectory.y, trajectory.v, "speed [m/s]", linewidths=2.0)
-    return save_figure(figure, axes, path, title)
+    if trajectory is None or len(trajectory.t) < 3:
+        return []
+    t, v = np.asarray(trajectory.t), np.asarray(trajectory.v)
+    last_lap = t >= t[-1] - result.lap_times[-1] if result.lap_times else t >= t[0] + 0.25 * (t[-1] - t[0])
+    half_size = max(_ZOOM_MIN_HALF, _ZOOM_WIDTHS * float(np.mean(line.track.w_right + line.track.w_left)))
+    corners: list[Corner] = []
+    for i in np.flatnonzero(last_lap)[np.argsort(v[last_lap], kind="stable")]:
+        x, y = float(trajectory.x[i]), float(trajectory.y[i])
+        if all(math.hypot(x - c.x, y - c.y) > 3 * half_size for c in corners):
+            corners.append(Corner("ABC"[len(corners)], x, y, float(v[i]), half_size))
+            if len(corners) == count:
+                break
+    return corners
+
+
+def race_figure(line: RaceLine, result: RolloutResult, title: str) -> Any:
+    """The figure of ``race.png``: the whole track fitted to its own shape, the driven path
+    coloured by speed with a colour bar, the lap times, and zooms into the slowest corners."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    track = line.track
+    right, left = track.boundaries()
+    corners = slowest_corners(line, result)
+    (x0, x1), (y0, y1) = _extent(np.vstack([right, left]))
+    map_width, map_height = _map_size((y1 - y0) / (x1 - x0))
+    zoom_height = map_width / 3 if corners else 0.0
+    figure = plt.figure(figsize=(map_width + 1.6, map_height + zoom_height + 0.9), dpi=110, layout="constrained")
+    grid = figure.add_gridspec(2 if corners else 1, 3, height_ratios=[map_height, zoom_height] if corners else [1])
+    axes = figure.add_subplot(grid[0, :])
+    speeds = _draw_track(axes, line, result, right, left, width=_LINE_WIDTH)
+    axes.set_xlim(x0, x1)
+    axes.set_ylim(y0, y1)
+    axes.set_xlabel("x [m]")
+    axes.set_ylabel("y [m]")
+    axes.set_title(title)
+    axes.plot([track.cx[0]], [track.cy[0]], marker="s", color="black", ms=6, zorder=6, ls="none", label="start/finish")
+    # The lap times head the legend, which matplotlib places where it hides the least of the track.
+    laps = [f"lap {n}: {lap:.2f} s" for n, lap in enumerate(result.lap_times, 1)]
+    total = [f"total: {result.total_time:.2f} s"] if result.total_time is not None else [describe(result)]
+    legend = axes.legend(loc="best", fontsize=8, framealpha=0.9, title="\n".join(laps + total), title_fontsize=9)
+    legend.set_gid("lap-times")
+    if speeds is not None:
+        figure.colorbar(speeds, ax=axes, label="speed [m/s]", shrink=0.9, pad=0.01)
+    for column, corner in enumerate(corners):
+        h = corner.half_size
+        axes.add_patch(Rectangle((corner.x - h, corner.y - h), 2 * h, 2 * h, fill=False, lw=1.0, ec="crimson",
+                                 zorder=7, gid=f"zoom-{corner.label}"))
+        # The label goes in the square's corner towards the middle of the map, never off it.
+        right_side, upper = corner.x < (x0 + x1) / 2, corner.y < (y0 + y1) / 2
+        axes.text(corner.x + (h if right_side else -h), corner.y + (h if upper else -h), corner.label, color="crimson",
+                  fontsize=10, weight="bold", ha="left" if right_side else "right", va="bottom" if upper else "top",
+                  zorder=7)
+        zoom = figure.add_subplot(grid[1, column])
+        _draw_track(zoom, line, result, right, left, width=2 * _LINE_WIDTH, norm=None if speeds is None else speeds.norm)
+        zoom.plot([corner.x], [corner.y], marker="o", mfc="none", mec="crimson", ms=10, zorder=6)
+        zoom.set_xlim(corner.x - h, corner.x + h)
+        zoom.set_ylim(corner.y - h, corner.y + h)
+        zoom.set_title(f"{corner.label}: slowest {corner.speed:.1f} m/s", fontsize=9, color="crimson")
+        zoom.tick_params(labelsize=7)
+    return figure
+
+
+_MAP_WIDTH = 9.0  # inches of the whole-track map; its height follows the track's shape...
+_MAP_HEIGHTS = (2.5, 11.0)  # ...within these, beyond which the width follows instead
+_LINE_WIDTH = 3.0  # points: thick enough to read the speed colour at the track's scale
+_ZOOM_MIN_HALF = 6.0  # metres: half the side of a corner's zoom, at least...
+_ZOOM_WIDTHS = 3.0  # ...or this many track widths
+
+
+def _map_size(aspect: float) -> tuple[float, float]:
+    """Width and height in inches of a map whose height is ``aspect`` times its width."""
+    height = float(np.clip(_MAP_WIDTH * aspect, *_MAP_HEIGHTS))
+    return min(height / aspect, 1.5 * _MAP_WIDTH), height
+
+
+def _extent(points: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The points' bounding box with a small margin, in metres."""
+    low, high = points.min(axis=0), points.max(axis=0)
+    margin = 0.03 * float(max(high - low))
+    return (low[0] - margin, high[0] + margin), (low[1] - margin, high[1] + margin)
+
+
+def _draw_track(axes: Any, line: RaceLine, result: RolloutResult, right: np.ndarray, left: np.ndarray,
+                width: float, norm: Any = None) -> Any:
+    """Asphalt, boundaries, centerline, race line and the driven path by speed; the path's collection."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Polygon
+
+    track = line.track
+    asphalt = np.vstack([right, right[:1], left[:1], left[::-1]])
+    axes.add_patch(Polygon(asphalt, closed=True, facecolor="0.9", edgecolor="none", zorder=0))
+    for edge in (right, left):
+        closed = np.vstack([edge, edge[:1]])
+        axes.plot(closed[:, 0], closed[:, 1], color="black", lw=0.8, zorder=1)
+    axes.plot(np.append(track.cx, track.cx[0]), np.append(track.cy, track.cy[0]), color="0.55", lw=0.6, ls="--",
+              zorder=2, label="centerline")
+    axes.plot(np.append(line.px, line.px[0]), np.append(line.py, line.py[0]), color="black", lw=0.6, ls=":",
+              zorder=5, label="race line (planned)")
+    axes.scatter(line.control_points[:, 0], line.control_points[:, 1], s=8, color="tab:orange", zorder=5,
+                 label="control points")
+    axes.set_aspect("equal")
+    trajectory = result.trajectory
+    if trajectory is None or len(trajectory.t) < 2:
+        return None
+    points = np.column_stack([trajectory.x, trajectory.y])
+    segments = np.stack([points[:-1], points[1:]], axis=1)
+    speeds = LineCollection(segments, cmap="viridis", linewidths=width, zorder=4, capstyle="round", norm=norm)
+    speeds.set_array(np.asarray(trajectory.v[:-1]))
+    axes.add_collection(speeds)
+    return speeds
 
 
 def describe(result: RolloutResult) -> str:
