@@ -13,7 +13,7 @@ penalty: 99999.0         # told to the optimiser for infeasible or failed candid
 max_failure_rate: 0.5    # stop if more than this fraction of a generation's evaluations fail
 progress: auto           # auto (a progress bar on a terminal, log lines otherwise), live, plain, none
 checkpoint_interval: 1.0 # seconds between checkpoints (0: after every generation); one is always written at the end
-resume: null             # a run directory to continue from its checkpoint
+resume: null             # a run directory to continue from its checkpoint (a pickle: only runs you trust)
 experiment: null         # set by +experiment=NAME (conf/experiment/): its name and the paper's figures
 
 space:

@@ -137,14 +137,15 @@ class HistoryWriter(Observer):
 
 
 def best_document(space: SearchSpace, best: Evaluation, extra: dict[str, Any]) -> dict[str, Any]:
-    """The content of ``best.yaml``: the best candidate by subspace, its objective and metrics."""
+    """The content of ``best.yaml``: ``extra`` (the run's system, optimiser and seed), then the
+    best candidate's objective, place, own seed (``candidate_seed``), parameters by subspace and metrics."""
     outcome, candidate = best.outcome, best.candidate
     return {
         **extra,
         "objective": outcome.objective,
         "generation": candidate.generation,
         "index": candidate.index,
-        "seed": candidate.seed,
+        "candidate_seed": candidate.seed,
         "params": space.by_subspace(candidate.params),
         "metrics": {k: float(v) for k, v in outcome.metrics.items()},
     }
