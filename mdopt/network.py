@@ -30,8 +30,19 @@ def split_host_port(address: str, default_port: int | None = None) -> tuple[str,
     return host, int(port)
 
 
-def unreachable(host: str, port: int, timeout: float) -> str | None:
-    """Why a TCP connection to ``host:port`` cannot be opened within ``timeout`` s, or None if it can."""
+# An HTTP/2 client's opening: the preface, then an empty SETTINGS frame. A gRPC server answers
+# with a SETTINGS frame of its own (frame type 4, the fourth byte of its 9-byte header).
+_HTTP2_HELLO = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + b"\x00\x00\x00\x04\x00\x00\x00\x00\x00"
+_SETTINGS = 4
+_GREETING = 5.0  # seconds for that answer: a gRPC server sends it at once
+
+
+def unreachable(host: str, port: int, timeout: float, grpc: bool = False) -> str | None:
+    """Why a TCP connection to ``host:port`` cannot be opened within ``timeout`` s, or None if it can.
+
+    With ``grpc``, the server must also answer an HTTP/2 greeting as gRPC servers do: a port
+    that accepts connections but speaks something else would make a gRPC client wait forever.
+    """
     deadline = time.monotonic() + timeout
     found = _resolve(host, port, timeout)
     if isinstance(found, str):
@@ -45,12 +56,29 @@ def unreachable(host: str, port: int, timeout: float) -> str | None:
             with socket.socket(family, kind, protocol) as connection:
                 connection.settimeout(remaining)
                 connection.connect(address)
-                return None
+                return _not_grpc(connection) if grpc else None
         except TimeoutError:
             reason = f"no answer within {timeout:g} s"
         except OSError as error:
             reason = (error.strerror or str(error)).lower()
     return reason
+
+
+def _not_grpc(connection: socket.socket) -> str | None:
+    connection.settimeout(min(connection.gettimeout() or _GREETING, _GREETING))
+    connection.sendall(_HTTP2_HELLO)
+    header = b""
+    try:
+        while len(header) < 9:
+            chunk = connection.recv(9 - len(header))
+            if not chunk:
+                break
+            header += chunk
+    except TimeoutError:
+        return "a server accepts connections there but does not answer as a gRPC (Ray) server"
+    if len(header) == 9 and header[3] == _SETTINGS:
+        return None
+    return "a server answers there, but not as a gRPC (Ray) server"
 
 
 def http_unreachable(url: str, timeout: float) -> str | None:

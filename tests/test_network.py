@@ -42,6 +42,12 @@ def test_unreachable_tells_a_listening_port_from_a_closed_one():
         server.listen()
         assert unreachable("127.0.0.1", server.getsockname()[1], 5) is None
     assert unreachable("127.0.0.1", _closed_port(), 5) == "connection refused"
+    with socket.socket() as server:  # listens, but never speaks: a gRPC client would wait on it forever
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        started = time.monotonic()
+        assert "does not answer as a gRPC (Ray) server" in unreachable("127.0.0.1", server.getsockname()[1], 30, grpc=True)
+        assert time.monotonic() - started < 10
     assert unreachable("no-such-host.invalid", 80, 5).startswith("cannot resolve host 'no-such-host.invalid'")
 
 

@@ -63,7 +63,8 @@ def check_address(address: str | None, timeout: float = CONNECT_TIMEOUT) -> None
         host, port = split_host_port(target.removeprefix("ray://"), _CLIENT_PORT if client else None)
     except ValueError:
         raise ConfigError(f"executor.address must be auto, ray://HOST[:PORT] or HOST:PORT, got {address!r}") from None
-    problem = unreachable(host, port, timeout)
+    # Ray's servers speak gRPC; in cleartext unless RAY_USE_TLS, which this probe cannot greet.
+    problem = unreachable(host, port, timeout, grpc=os.environ.get("RAY_USE_TLS", "0") in ("", "0", "false"))
     if problem is not None:
         server = "Ray Client server" if client else "Ray cluster (its GCS)"
         raise NetworkError(
@@ -137,14 +138,22 @@ class RayExecutor(PooledExecutor):
         if not ray.is_initialized():
             # "local", not None: None would join a cluster named by RAY_ADDRESS or a past `ray start`.
             with _loopback_only(self._address is None):
-                ray.init(
-                    address=self._address or "local",
-                    num_cpus=None if self._address else self._num_cpus,
-                    include_dashboard=False,
-                    logging_level=logging.WARNING,
-                    log_to_driver=True,
-                    configure_logging=True,
-                )
+                try:
+                    ray.init(
+                        address=self._address or "local",
+                        num_cpus=None if self._address else self._num_cpus,
+                        include_dashboard=False,
+                        logging_level=logging.WARNING,
+                        log_to_driver=True,
+                        configure_logging=True,
+                    )
+                except (ConnectionError, RuntimeError, ValueError) as error:
+                    if self._address is None:
+                        raise
+                    # An answering cluster can still refuse the driver: another Ray version, auth mode or token.
+                    raise NetworkError(
+                        f"could not join the Ray cluster at executor.address={self._address}: {_cause(error)}"
+                    ) from None
             self._started_ray = self._address is None
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.parallelism = max(1, min(cpus, self._max_actors))
