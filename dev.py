@@ -68,22 +68,27 @@ def _install(command: list[str], title: str) -> None:
     process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     log: list[str] = []
     stage, collected = "", 0
+
+    def enter(new: str) -> None:
+        nonlocal stage
+        if stage == "collecting" and collected:
+            print(f"  {collected} packages collected", flush=True)
+        stage = new
+        print(f"  {stage}" + ("" if stage == "done" else "..."), flush=True)
+
     for line in process.stdout:  # type: ignore[union-attr]
         log.append(line)
         now = next((name for prefix, name in _STAGES if line.startswith(prefix)), stage)
+        if now != stage:
+            enter(now)
         if now == "collecting" and line.startswith(("Collecting ", "Obtaining ")):
             collected += 1
             if collected % 25 == 0:
                 print(f"  {collected} packages so far...", flush=True)
-        if now != stage:
-            if stage == "collecting":
-                print(f"  {collected} packages collected", flush=True)
-            stage = now
-            print(f"  {stage}...", flush=True)
     if process.wait() != 0:
         sys.stdout.write("".join(log))
         sys.exit(f"dev.py: pip failed (exit {process.returncode}); its output is above")
-    print("  done", flush=True)
+    enter("done")
 
 
 def main(argv: list[str]) -> int:
