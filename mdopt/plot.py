@@ -33,6 +33,7 @@ def convergence_figure(stats: Sequence[GenerationStats], title: str, ylabel: str
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     generation = np.array([s.generation for s in stats])
     mean = np.array([s.mean for s in stats])
@@ -60,6 +61,7 @@ def convergence_figure(stats: Sequence[GenerationStats], title: str, ylabel: str
     below.set_ylim(0, 105)
     below.set_ylabel("feasible [%]")
     below.set_xlabel("generation")
+    below.xaxis.set_major_locator(MaxNLocator(integer=True))
     below.grid(alpha=0.3, axis="y")
     return figure
 

@@ -12,11 +12,14 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable
 from typing import Any, TextIO
 
 from .loop import GenerationReport, LoopState, Observer
+from .stats import GenerationStats
 
 _PLAIN_EVERY = 2.0  # seconds between log lines when not on a terminal
+_REDRAW_EVERY = 0.2  # seconds between redraws of the bar
 _BAR = "{desc}{percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
 
 
@@ -34,6 +37,7 @@ class Progress(Observer):
         self.enabled = mode != "none"
         self._last = -math.inf
         self._bar: Any = None
+        self._drawn = -math.inf
         self._feasible = 0
         self._start: tuple[int, float] | None = None  # evaluations and loop time before this process's first generation
 
@@ -46,11 +50,10 @@ class Progress(Observer):
             self._start = (stats.evaluations - len(report.evaluations), first)
             self._feasible = sum(s.n_feasible for s in state.stats[:-1])
         self._feasible += stats.n_feasible
-        best = "-" if math.isnan(stats.best) else f"{stats.best:.6g}"
-        feasible = f"feasible {self._feasible / max(stats.evaluations, 1):.0%}"
         done, elapsed = self._start
         if self.live:
-            self._show_bar(stats.evaluations, stats.elapsed - elapsed, f"gen {stats.generation}  best {best}  {feasible}")
+            postfix = lambda: f"gen {stats.generation}  {self._best_and_share(stats)}"  # noqa: E731
+            self._show_bar(stats.evaluations, stats.elapsed - elapsed, postfix)
             return
         now = time.monotonic()
         if stats.evaluations < self.budget and now - self._last < _PLAIN_EVERY:
@@ -61,14 +64,19 @@ class Progress(Observer):
         remaining = (self.budget - stats.evaluations) / rate if rate > 0 else math.inf
         prefix = f"{self.job}  " if self.job else ""
         self.stream.write(
-            f"{prefix}gen {stats.generation:>4}  evals {stats.evaluations:>6}/{self.budget}  best {best}  "
-            f"{feasible} (this generation {stats.n_feasible}/{len(report.evaluations)})  {rate:,.0f} evals/s  "
+            f"{prefix}gen {stats.generation:>4}  evals {stats.evaluations:>6}/{self.budget}  {self._best_and_share(stats)} "
+            f"(this generation {stats.n_feasible}/{len(report.evaluations)})  {rate:,.0f} evals/s  "
             f"elapsed {_clock(stats.elapsed)}  eta {_clock(remaining)}\n"
         )
         self.stream.flush()
 
-    def _show_bar(self, evaluations: int, seconds: float, postfix: str) -> None:
-        """Draw the bar at ``evaluations``, ``seconds`` into this process's loop."""
+    def _best_and_share(self, stats: GenerationStats) -> str:
+        best = "-" if math.isnan(stats.best) else f"{stats.best:.6g}"
+        return f"best {best}  feasible {self._feasible / max(stats.evaluations, 1):.0%}"
+
+    def _show_bar(self, evaluations: int, seconds: float, postfix: Callable[[], str]) -> None:
+        """Draw the bar at ``evaluations``, ``seconds`` into this process's loop; ``postfix`` is
+        made only when the bar is redrawn (at most five times a second)."""
         if self._bar is None:
             from tqdm import tqdm
 
@@ -76,13 +84,16 @@ class Progress(Observer):
             done = self._start[0] if self._start else 0
             self._bar = tqdm(
                 total=self.budget, initial=done, desc=f"{self.job}: " if self.job else "", file=self.stream,
-                unit=" evals", bar_format=_BAR, mininterval=0.2, smoothing=0.1, leave=True, **_width(self.stream),
+                unit=" evals", bar_format=_BAR, miniters=1, mininterval=0, smoothing=0.1, leave=True, **_width(self.stream),
             )
             # The loop began before this first generation ended: time and rate count from its start.
             self._bar.start_t = self._bar.last_print_t = self._bar.start_t - seconds
-        self._bar.set_postfix_str(postfix, refresh=False)
-        self._bar.update(evaluations - self._bar.n)
-        if evaluations >= self.budget:
+        now, finished = time.monotonic(), evaluations >= self.budget
+        if finished or now - self._drawn >= _REDRAW_EVERY:
+            self._drawn = now
+            self._bar.set_postfix_str(postfix(), refresh=False)
+            self._bar.update(evaluations - self._bar.n)  # redraws: its own throttle is off (miniters=1, mininterval=0)
+        if finished:
             self._bar.close()
 
 
