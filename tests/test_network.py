@@ -3,17 +3,21 @@ and the local Ray instance listens on the loopback interface only."""
 
 from __future__ import annotations
 
+import http.server
 import os
 import socket
 import subprocess
 import sys
+import threading
 import time
 import uuid
 from pathlib import Path
 
 import pytest
 
-from mdopt.executors.ray_executor import RayExecutor
+from mdopt import ConfigError, NetworkError
+from mdopt.executors.ray_executor import RayExecutor, check_address
+from mdopt.tracking.mlflow_tracker import check as check_tracking
 from mdopt.network import split_host_port, unreachable
 from mdopt.testing import QuadraticEvaluator
 from support import MARK, marked
@@ -49,6 +53,27 @@ def test_unreachable_tells_a_listening_port_from_a_closed_one():
         assert "does not answer as a gRPC (Ray) server" in unreachable("127.0.0.1", server.getsockname()[1], 30, grpc=True)
         assert time.monotonic() - started < 10
     assert unreachable("no-such-host.invalid", 80, 5).startswith("cannot resolve host 'no-such-host.invalid'")
+
+
+def test_a_tracking_server_that_answers_passes_and_a_store_file_is_not_made(tmp_path):
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:  # any HTTP answer (here 501) means a server is there
+        check_tracking({"uri": f"http://127.0.0.1:{server.server_address[1]}", "connect_timeout": 5})
+    finally:
+        server.shutdown()
+        server.server_close()
+    check_tracking({"uri": f"sqlite:///{tmp_path / 'mlflow.db'}"})
+    assert not list(tmp_path.iterdir())
+    with pytest.raises(ConfigError, match="tracking.connect_timeout must be a positive number of seconds, got 0"):
+        check_tracking({"uri": "http://127.0.0.1:9", "connect_timeout": 0})
+
+
+def test_address_auto_names_ray_address_when_it_comes_from_there(monkeypatch):
+    monkeypatch.setenv("RAY_ADDRESS", f"127.0.0.1:{_closed_port()}")
+    with pytest.raises(NetworkError, match=r"given by executor.address=auto \(RAY_ADDRESS=127.0.0.1:\d+\): "
+                                           "connection refused"):
+        check_address("auto", 5)
 
 
 @pytest.mark.slow

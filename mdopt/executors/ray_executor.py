@@ -50,6 +50,8 @@ def check_address(address: str | None, timeout: float = CONNECT_TIMEOUT) -> None
         return
     shown = f"executor.address={address}"
     if address == "auto":
+        if os.environ.get("RAY_ADDRESS"):
+            shown += f" (RAY_ADDRESS={os.environ['RAY_ADDRESS']})"
         target = _running_cluster()
         if target is None:
             raise NetworkError(
