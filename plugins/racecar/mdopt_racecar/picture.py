@@ -105,17 +105,20 @@ def draw(line: RaceLine, result: RolloutResult, path: Path, title: str) -> Path:
 
 @dataclass(frozen=True)
 class Corner:
-    """A slow point of the last lap, zoomed into: where, how slow, and the square it shows."""
+    """A point zoomed into (a slow corner, or where the car stopped): where, how fast, what it is,
+    and half the side of the square shown."""
 
     label: str
     x: float
     y: float
     speed: float
     half_size: float
+    caption: str
 
 
 def slowest_corners(line: RaceLine, result: RolloutResult, count: int = 3) -> list[Corner]:
-    """The ``count`` slowest points of the last lap driven, each at least a few zoom windows apart.
+    """The ``count`` slowest points of the last lap driven, each at least a few zoom windows apart;
+    for a run that did not finish, the one point where it ended.
 
     The last lap, not the first: the car starts from rest, and the start is no corner.
     """
@@ -123,13 +126,17 @@ def slowest_corners(line: RaceLine, result: RolloutResult, count: int = 3) -> li
     if trajectory is None or len(trajectory.t) < 3:
         return []
     t, v = np.asarray(trajectory.t), np.asarray(trajectory.v)
-    last_lap = t >= t[-1] - result.lap_times[-1] if result.lap_times else t >= t[0] + 0.25 * (t[-1] - t[0])
     half_size = max(_ZOOM_MIN_HALF, _ZOOM_WIDTHS * float(np.mean(line.track.w_right + line.track.w_left)))
+    if not result.finished or not result.lap_times:  # no lap to look at: show where it ended instead
+        end = Corner("A", float(trajectory.x[-1]), float(trajectory.y[-1]), float(v[-1]), half_size,
+                     f"{result.status} here at {v[-1]:.1f} m/s")
+        return [end]
+    last_lap = t >= t[-1] - result.lap_times[-1]
     corners: list[Corner] = []
     for i in np.flatnonzero(last_lap)[np.argsort(v[last_lap], kind="stable")]:
         x, y = float(trajectory.x[i]), float(trajectory.y[i])
         if all(math.hypot(x - c.x, y - c.y) > 3 * half_size for c in corners):
-            corners.append(Corner("ABC"[len(corners)], x, y, float(v[i]), half_size))
+            corners.append(Corner("ABC"[len(corners)], x, y, float(v[i]), half_size, f"slowest {v[i]:.1f} m/s"))
             if len(corners) == count:
                 break
     return corners
@@ -181,7 +188,7 @@ def race_figure(line: RaceLine, result: RolloutResult, title: str) -> Any:
         zoom.plot([corner.x], [corner.y], marker="o", mfc="none", mec="crimson", ms=10, zorder=6)
         zoom.set_xlim(corner.x - h, corner.x + h)
         zoom.set_ylim(corner.y - h, corner.y + h)
-        zoom.set_title(f"{corner.label}: slowest {corner.speed:.1f} m/s", fontsize=9, color="crimson")
+        zoom.set_title(f"{corner.label}: {corner.caption}", fontsize=9, color="crimson")
         zoom.tick_params(labelsize=7)
     return figure
 

@@ -10,16 +10,21 @@ from matplotlib.collections import LineCollection
 from omegaconf import OmegaConf
 
 from mdopt.cli import register_search_path
-from mdopt_racecar.picture import race_figure, replay, slowest_corners
+from mdopt_racecar.picture import describe, race_figure, replay, slowest_corners
 from mdopt_racecar.system import RacecarSettings, setup
+
+
+def _config(track: str, *overrides: str) -> dict:
+    register_search_path()
+    with initialize_config_module(config_module="mdopt.conf", version_base="1.3"):
+        cfg = compose("config", ["system=racecar", f"track={track}", *overrides])
+    return OmegaConf.to_container(cfg, resolve=True)
 
 
 @pytest.fixture(scope="module", params=["spielberg", "monza"])
 def replayed(request):
     """The initial candidate (on the centerline) replayed on a short and a long track."""
-    register_search_path()
-    with initialize_config_module(config_module="mdopt.conf", version_base="1.3"):
-        config = OmegaConf.to_container(compose("config", ["system=racecar", f"track={request.param}"]), resolve=True)
+    config = _config(request.param)
     return replay(RacecarSettings.from_config(config), setup(config).space.initial())
 
 
@@ -71,3 +76,18 @@ def test_the_zooms_show_the_slowest_corners_of_the_last_lap(replayed):
         assert zoom.get_title().startswith(f"{corner.label}: slowest {corner.speed:.1f} m/s")
     marked = {p.get_gid() for p in figure.axes[0].patches}
     assert {"zoom-A", "zoom-B", "zoom-C"} <= marked
+
+
+
+def test_a_run_that_did_not_finish_is_zoomed_where_it_ended():
+    config = _config("spielberg", "bounds=relaxed")
+    params = setup(config).space.initial()
+    params.values.update(v_min=8.0, v_max=20.0, lookahead=0.3)  # far too fast for the first corner
+    line, result = replay(RacecarSettings.from_config(config), params)
+    assert not result.finished and not result.lap_times
+    (end,) = slowest_corners(line, result)
+    assert (end.x, end.y) == (result.trajectory.x[-1], result.trajectory.y[-1])
+    figure = race_figure(line, result, "title")
+    assert figure.axes[0].get_legend().get_title().get_text() == describe(result)
+    (zoom,) = [axes for axes in figure.axes if axes.get_title().startswith("A: ")]
+    assert zoom.get_title() == f"A: {result.status} here at {result.trajectory.v[-1]:.1f} m/s"
