@@ -66,9 +66,10 @@ def track_figure(track: Track) -> tuple[Any, Any]:
     return figure, axes
 
 
-def speed_path(figure: Any, axes: Any, x: np.ndarray, y: np.ndarray, v: np.ndarray, bar_label: str,
-               **style: Any) -> None:
-    """The path through (x, y) coloured by the speed v of each segment's start, with a colour bar."""
+def speed_path(figure: Any, axes: Any, x: np.ndarray, y: np.ndarray, v: np.ndarray, bar_label: str | None,
+               **style: Any) -> Any:
+    """The path through (x, y) coloured by the speed v of each segment's start, with a colour bar
+    unless ``bar_label`` is None; the path's collection."""
     from matplotlib.collections import LineCollection
 
     points = np.column_stack([x, y])
@@ -76,7 +77,9 @@ def speed_path(figure: Any, axes: Any, x: np.ndarray, y: np.ndarray, v: np.ndarr
     speeds = LineCollection(segments, cmap="viridis", zorder=4, **style)
     speeds.set_array(v[: len(segments)])
     axes.add_collection(speeds)
-    figure.colorbar(speeds, ax=axes, label=bar_label, shrink=0.8)
+    if bar_label is not None:
+        figure.colorbar(speeds, ax=axes, label=bar_label, shrink=0.8)
+    return speeds
 
 
 def save_figure(figure: Any, axes: Any, path: Path, title: str) -> Path:
@@ -216,7 +219,6 @@ def _extent(points: np.ndarray) -> tuple[tuple[float, float], tuple[float, float
 def _draw_track(axes: Any, line: RaceLine, result: RolloutResult, right: np.ndarray, left: np.ndarray,
                 width: float, norm: Any = None) -> Any:
     """Asphalt, boundaries, centerline, race line and the driven path by speed; the path's collection."""
-    from matplotlib.collections import LineCollection
     from matplotlib.patches import Polygon
 
     track = line.track
@@ -235,12 +237,8 @@ def _draw_track(axes: Any, line: RaceLine, result: RolloutResult, right: np.ndar
     trajectory = result.trajectory
     if trajectory is None or len(trajectory.t) < 2:
         return None
-    points = np.column_stack([trajectory.x, trajectory.y])
-    segments = np.stack([points[:-1], points[1:]], axis=1)
-    speeds = LineCollection(segments, cmap="viridis", linewidths=width, zorder=4, capstyle="round", norm=norm)
-    speeds.set_array(np.asarray(trajectory.v[:-1]))
-    axes.add_collection(speeds)
-    return speeds
+    return speed_path(axes.figure, axes, trajectory.x, trajectory.y, np.asarray(trajectory.v), None,
+                      linewidths=width, capstyle="round", norm=norm)
 
 
 def describe(result: RolloutResult) -> str:
