@@ -36,8 +36,7 @@ from .settings import available_cpus, positive
 _START_TIMEOUT = 300.0
 _MAX_CHUNK = 8  # candidates in one call, at most
 CONNECT_TIMEOUT = 30.0  # seconds to reach executor.address before giving up
-_GCS_PORT = 6379  # Ray's defaults: a cluster's GCS, and its Ray Client server
-_CLIENT_PORT = 10001
+_CLIENT_PORT = 10001  # a Ray Client server's default port (a GCS address must name its port, as for ray.init)
 
 
 def check_address(address: str | None, timeout: float = CONNECT_TIMEOUT) -> None:
