@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 from mdopt.run import run
@@ -25,6 +26,7 @@ def test_best_yaml_keeps_the_run_seed_and_names_the_candidate_seed(tmp_path, mak
     assert list(best)[:7] == ["system", "optimizer", "seed", "objective", "generation", "index", "candidate_seed"]
 
 
+@pytest.mark.e2e
 def test_help_and_readme_say_a_checkpoint_is_a_pickle_to_resume_only_from_trusted_runs():
     done = subprocess.run([str(Path(sys.executable).with_name("mdopt")), "--help"], capture_output=True, text=True,
                           timeout=120)

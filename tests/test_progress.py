@@ -45,6 +45,7 @@ def _on_a_terminal(cwd: Path, *args: str, timeout: float = 120) -> tuple[int, st
 
 
 @pytest.mark.slow
+@pytest.mark.e2e
 def test_on_a_terminal_a_bar_shows_evaluations_time_rate_best_and_feasible_share(tmp_path):
     code, output = _on_a_terminal(tmp_path, "system=uav_stub", "budget=24", "tracking=none")
     assert code == 0, output
@@ -57,6 +58,7 @@ def test_on_a_terminal_a_bar_shows_evaluations_time_rate_best_and_feasible_share
 
 
 @pytest.mark.slow
+@pytest.mark.e2e
 def test_without_a_terminal_plain_lines_say_the_same(tmp_path):
     done = subprocess.run([MDOPT, "system=uav_stub", "budget=24", "tracking=none"], cwd=tmp_path, env=ENV,
                           capture_output=True, text=True, timeout=120)
@@ -70,6 +72,7 @@ def test_without_a_terminal_plain_lines_say_the_same(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.e2e
 def test_a_sweep_numbers_its_jobs_and_ends_with_a_table_of_them(tmp_path):
     done = subprocess.run(
         [MDOPT, "-m", "system=uav_stub", "seed=0,1", "budget=16", "tracking=none", "progress=plain"],

@@ -5,20 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_module
 from matplotlib.collections import LineCollection
-from omegaconf import OmegaConf
 
-from mdopt.cli import register_search_path
+from mdopt import compose_config
 from mdopt_racecar.picture import describe, race_figure, replay, slowest_corners
 from mdopt_racecar.system import RacecarSettings, setup
 
 
 def _config(track: str, *overrides: str) -> dict:
-    register_search_path()
-    with initialize_config_module(config_module="mdopt.conf", version_base="1.3"):
-        cfg = compose("config", ["system=racecar", f"track={track}", *overrides])
-    return OmegaConf.to_container(cfg, resolve=True)
+    return compose_config(["system=racecar", f"track={track}", *overrides])
 
 
 @pytest.fixture(scope="module", params=["spielberg", "monza"])
