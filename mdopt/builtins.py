@@ -13,7 +13,7 @@ from typing import Any
 from .executors.base import Executor
 from .hookspecs import hookimpl
 from .optimizers.base import Optimizer, OptimizerSpec
-from .records import Command, ExecutorKind, OptimizerBackend, TrackerKind
+from .records import ExecutorKind, OptimizerBackend, TrackerKind
 from .space import SearchSpace
 from .tracking.base import NullTracker, Tracker
 
@@ -70,12 +70,6 @@ def _mlflow(settings: Mapping[str, Any], launch_dir: Path) -> Tracker:
     return build(settings, launch_dir)
 
 
-def _sensitivity(argv: list[str]) -> int:
-    from .sensitivity.command import main
-
-    return main(argv)
-
-
 @hookimpl
 def register_optimizers(register: Callable[[OptimizerBackend], None]) -> None:
     register(OptimizerBackend("nevergrad", "any optimiser in Nevergrad's registry", _nevergrad, _nevergrad_names))
@@ -94,9 +88,3 @@ def register_trackers(register: Callable[[TrackerKind], None]) -> None:
     register(TrackerKind("mlflow", "MLflow: sqlite:///mlflow.db in the launch directory by default", _mlflow,
                          _mlflow_check))
     register(TrackerKind("none", "no tracking beyond the run directory", _no_tracker))
-
-
-@hookimpl
-def register_commands(register: Callable[[Command], None]) -> None:
-    register(Command("sensitivity", "RUN_DIR: how fragile is the optimum (noise, or SALib's Sobol'/Morris)",
-                     _sensitivity))

@@ -107,6 +107,8 @@ def test_morris_by_parameter_ranks_the_gain_first(quadratic_run, tmp_path):
         (["--trials", "0"], "--trials must be a positive integer, got 0"),
         (["--method", "sobol", "--budget", "5"], "--budget 5 is too small for sobol over 3 groups"),
         (["optimizer=pso"], "cannot override 'optimizer=pso' in a study"),
+        (["executor=nope"], "unknown executor 'nope'; choose one of: local, ray, serial"),
+        (["--method", "sobol", "--groups", "domain"], "invalid choice: 'domain' (choose from 'subspace', 'parameter')"),
     ],
 )
 def test_bad_settings_give_one_line_and_exit_2(quadratic_run, tmp_path, capsys, arguments, message):
@@ -118,3 +120,12 @@ def test_bad_settings_give_one_line_and_exit_2(quadratic_run, tmp_path, capsys, 
 def test_a_directory_without_a_run_gives_one_line(tmp_path, capsys):
     assert study(tmp_path, tmp_path / "out") == 2
     assert capsys.readouterr().err == f"mdopt: error: no mdopt run in '{tmp_path}' (expected config.yaml and best.yaml there)\n"
+
+
+def test_a_run_without_a_feasible_candidate_gives_one_line(make_config, tmp_path, capsys):
+    from mdopt import EvaluationError
+
+    with pytest.raises(EvaluationError):  # every evaluation of "broken" raises; the run stops
+        run(make_config(system__name="broken", budget=16), tmp_path / "run")
+    assert study(tmp_path / "run", tmp_path / "out") == 2
+    assert "found no feasible candidate: there is no optimum to study" in capsys.readouterr().err

@@ -8,12 +8,13 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
+from ..cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
 from ..errors import ConfigError, MdoptError
+from ..settings import PROGRESS_MODES
 from . import gaussian, indices
 from .source import RunSource, load_run
 from .trials import evaluate
 
-EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 2, 1, 130
 #: The paper's seed for its perturbations (``--seed`` of benchmark/sensitivity.py).
 DEFAULT_SEED = 12345
 SUMMARY = "how fragile is a run's optimum: the paper's noise study, or SALib's Sobol'/Morris indices per domain"
@@ -48,7 +49,8 @@ def parser() -> argparse.ArgumentParser:
                    help="sobol, morris: group coordinates by subspace (default) or by parameter")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"of the noise and samples (default {DEFAULT_SEED})")
     p.add_argument("--out", type=Path, default=None, help="output directory (default RUN_DIR/sensitivity)")
-    p.add_argument("--progress", choices=("auto", "live", "plain", "none"), default="auto")
+    p.add_argument("--progress", choices=PROGRESS_MODES, default=PROGRESS_MODES[0],
+                   help="auto: a live line on a terminal, a line every 2 s otherwise")
     return p
 
 
@@ -113,7 +115,8 @@ def _finish(source: RunSource, files: list[Path], metrics: dict[str, list[float]
 
     run_id = log_to_run(source, files, metrics)
     where = f"  logged to MLflow run {run_id}" if run_id else "  (not logged: the run has no MLflow run to add to)"
-    return [*lines, *(f"  wrote {f}" for f in files), where]
+    optimum = f"mdopt sensitivity: {source.run_dir}, optimum {source.objective:.6g}"
+    return [optimum, *lines, *(f"  wrote {f}" for f in files), where]
 
 
 def _robustness(name: str, rows: list[gaussian.Row]) -> str:

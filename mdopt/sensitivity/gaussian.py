@@ -68,7 +68,7 @@ class Row:
 def groups(space: SearchSpace) -> list[tuple[str, np.ndarray]]:
     """``all`` and each subspace with free parameters, with the mask of their coordinates."""
     owners = np.array([p.subspace.value for p in space.free for _ in range(p.width)])
-    found = [ALL] + [s for s in dict.fromkeys(owners.tolist())]
+    found = [ALL, *dict.fromkeys(owners.tolist())]
     return [(name, np.ones(owners.size, bool) if name == ALL else owners == name) for name in found]
 
 

@@ -20,9 +20,6 @@ from ..outputs import BEST
 from ..run import CONFIG, Prepared, prepare
 from ..space import Params, SearchSpace
 
-#: The overrides a study accepts: where and how wide it runs, never what it evaluates.
-OVERRIDABLE = ("executor", "executor.", "num_workers")
-
 
 @dataclass(frozen=True)
 class RunSource:
@@ -70,7 +67,8 @@ def _override(config: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any
     executor: list[str] = []
     for override in overrides:
         key, equals, value = override.partition("=")
-        if not equals or not key.startswith(OVERRIDABLE):
+        # Where and how wide the study runs may change, never what it evaluates.
+        if not equals or not (key in ("executor", "num_workers") or key.startswith("executor.")):
             raise ConfigError(
                 f"cannot override {override!r} in a study; it takes executor=NAME, executor.KEY=VALUE, num_workers=N"
             )
