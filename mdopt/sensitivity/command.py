@@ -103,7 +103,8 @@ def _global(source: RunSource, study: indices.GlobalStudy, out: Path, progress: 
     trials = evaluate(source, design, out, study.method, study.seed, progress)
     rows = indices.analyse(study, source.space, design.points, trials)
     table = indices.write_table(study.method, rows, out / f"{study.method}.csv")
-    title = f"{source.prepared.system.name}: {indices.TITLES[study.method]} of the loss, {len(trials)} evaluations"
+    title = (f"{source.prepared.system.name}: {indices.TITLES[study.method]} of the loss\n"
+             f"{len(trials)} evaluations, 95 % confidence intervals")
     picture = index_figure(study.method, rows, out / f"{study.method}.png", title)
     metrics = {f"{study.method}/{r['group']}/{key}": [r[key]] for r in rows for key in list(r)[1:]}
     shown = [f"  {r['group']:<10} " + "  ".join(f"{k} {v:.3g}" for k, v in list(r.items())[1:]) for r in rows]

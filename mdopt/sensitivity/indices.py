@@ -5,8 +5,8 @@ as the race line's offsets counts as one), and SALib samples the unit box and es
 group's indices from the loss of every sample: the objective where feasible, else the
 penalty the optimiser would have been told. ``sobol`` gives each group's first-order and
 total Sobol' index with confidence intervals (Saltelli's scheme, ``N (G + 2)`` evaluations
-for ``G`` groups); ``morris`` gives the elementary effects' mean of absolute values
-(``mu_star``, with its interval) and spread (``sigma``), ``N (G + 1)`` evaluations.
+for ``G`` groups); ``morris`` gives the mean of the elementary effects' absolute values
+(``mu_star``, with its interval) and their mean (``mu``), ``N (G + 1)`` evaluations.
 """
 
 from __future__ import annotations
@@ -30,10 +30,11 @@ DEFAULT_BUDGET = 2048
 _MORRIS_LEVELS = 4
 _RESAMPLES = 200
 _CONFIDENCE = 0.95
-TITLES = {"sobol": "Sobol' indices (95 % intervals)", "morris": "Morris elementary effects (95 % intervals)"}
+TITLES = {"sobol": "Sobol' indices", "morris": "Morris elementary effects"}
 COLUMNS = {
     "sobol": ("group", "S1", "S1_conf", "ST", "ST_conf"),
-    "morris": ("group", "mu_star", "mu_star_conf", "sigma", "mu"),
+    # SALib gives no sigma (the effects' spread) for groups: its elementary effects are per coordinate.
+    "morris": ("group", "mu_star", "mu_star_conf", "mu"),
 }
 
 
