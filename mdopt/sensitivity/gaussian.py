@@ -2,13 +2,15 @@
 
 TunerCar's ``benchmark/sensitivity.py`` (hzheng40/tunercar, branch sdcps) perturbs the
 optimiser's recommendation in the normalised parameter space with zero-mean Gaussian noise
-of one standard deviation (``--noise_scale``, 0.1 by default), 100 times (``--num_jostle``)
-with seed 12345, and records each perturbed car's lap time and whether it crashed. Here the
-centre is the run's best feasible candidate, clipped to the box after the noise, and the
-study sweeps the standard deviation over ``scales`` and perturbs every free parameter and,
-separately, each subspace alone. Trial ``t`` draws the same standard normal vector at every
-scale and for every subspace (seeded by the study's seed and ``t`` only), so the curves
-differ by the scale and the subspace, not by fresh noise.
+of one standard deviation per invocation (``--noise_scale``, 0.1 by default), 100 times
+(``--num_jostle``) with a generator seeded 12345 each time, optionally in one portion of the
+vector only (``--portion``: all, physical, path, control), and its ``visualize`` plots the
+success rate (the share without a collision) against the standard deviation on a log axis.
+Here the centre is the run's best feasible candidate; each point is clipped to the box;
+success is feasibility; and one study sweeps the standard deviation over ``scales`` for all
+free parameters and for each subspace alone. As there, trial ``t`` draws the same standard
+normal vector at every scale (and here for every subspace too), seeded by the study's seed
+and ``t`` only, so that the curves differ by the scale and the subspace, not by fresh noise.
 """
 
 from __future__ import annotations
