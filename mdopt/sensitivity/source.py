@@ -17,7 +17,8 @@ import yaml
 
 from ..errors import ConfigError
 from ..outputs import BEST
-from ..run import CONFIG, Prepared, prepare
+from ..resume import CONFIG
+from ..run import Prepared, prepare
 from ..space import Params, SearchSpace
 
 
@@ -42,15 +43,23 @@ def load_run(run_dir: Path, overrides: Sequence[str] = ()) -> RunSource:
     config_path, best_path = run_dir / CONFIG, run_dir / BEST
     if not config_path.is_file() or not best_path.is_file():
         raise ConfigError(f"no mdopt run in {str(run_dir)!r} (expected {CONFIG} and {BEST} there)")
-    config = yaml.safe_load(config_path.read_text(encoding="utf-8"))
-    config = _override(config, overrides)
-    prepared = prepare(config)
+    config, best = _read(config_path), _read(best_path)
+    prepared = prepare(_override(config, overrides))
     prepared.optimizer.close()  # a study asks no optimiser
-    best = yaml.safe_load(best_path.read_text(encoding="utf-8")) or {}
-    if best.get("objective") is None or "params" not in best:
+    if best.get("objective") is None or not isinstance(best.get("params"), Mapping):
         raise ConfigError(f"the run in {str(run_dir)!r} found no feasible candidate: there is no optimum to study")
     center = prepared.space.unit(_params(prepared.space, best["params"]))
     return RunSource(run_dir, prepared, np.clip(center, 0.0, 1.0), float(best["objective"]))
+
+
+def _read(path: Path) -> dict[str, Any]:
+    try:
+        document = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as error:
+        raise ConfigError(f"cannot read {path} ({type(error).__name__})") from None
+    if not isinstance(document, dict):
+        raise ConfigError(f"{path} is not a run's {path.name}")
+    return document
 
 
 def _params(space: SearchSpace, by_subspace: Mapping[str, Mapping[str, Any]]) -> Params:
