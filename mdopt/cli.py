@@ -243,8 +243,10 @@ def help_text() -> str:
         *(f"  {name:<16} {s.summary}" for name, s in sorted(plugins.systems.items())),
     ]
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        lines += ["", "optimizers (optimizer=NAME; or optimizer.name=<any Nevergrad registry name>):",
-                  "  " + ", ".join(_group_options("optimizer"))]
+        lines += ["", "optimizers (optimizer=NAME):", "  " + ", ".join(_group_options("optimizer"))]
+        lines += ["", "optimizer backends (optimizer.backend=NAME optimizer.name=OPTIMISER):",
+                  *(f"  {n:<16} {b.summary}: {_some(list(b.names()))}"
+                    for n, b in sorted(plugins.optimizer_backends.items()))]
         lines += ["", "executors:", *(f"  {n:<16} {e.summary}" for n, e in sorted(plugins.executors.items()))]
         lines += ["", "trackers (tracking=NAME):",
                   *(f"  {n:<16} {t.summary}" for n, t in sorted(plugins.trackers.items()))]
@@ -265,6 +267,10 @@ def help_text() -> str:
         "resume= loads RUN_DIR/checkpoint.pkl, a pickle: resume only runs you trust.",
     ]
     return "\n".join(lines)
+
+
+def _some(names: list[str], shown: int = 8) -> str:
+    return ", ".join(names) if len(names) <= shown else f"{len(names)} names"
 
 
 def _all_groups() -> list[str]:

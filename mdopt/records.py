@@ -23,13 +23,15 @@ class OptimizerBackend:
     """A family of optimisers (``optimizer.backend=NAME``).
 
     ``build(spec, space, budget, num_workers, seed)`` makes one; ``names()`` lists the
-    optimiser names it knows, for help and error messages.
+    optimiser names it knows, for help and error messages; ``config_package``, if set, is a
+    package whose Hydra config groups (``optimizer/NAME.yaml``) join the search path.
     """
 
     name: str
     summary: str
     build: Callable[[OptimizerSpec, SearchSpace, int, int, int], Optimizer]
     names: Callable[[], Iterable[str]]
+    config_package: str | None = None
 
 
 @dataclass(frozen=True)

@@ -113,6 +113,10 @@ class Registry:
         return dict(self._systems.items)
 
     @property
+    def optimizer_backends(self) -> dict[str, OptimizerBackend]:
+        return dict(self._optimizers.items)
+
+    @property
     def executors(self) -> dict[str, ExecutorKind]:
         return dict(self._executors.items)
 
@@ -126,7 +130,9 @@ class Registry:
 
     def config_packages(self) -> list[str]:
         """Packages whose Hydra config groups belong on the search path, in load order."""
-        return [s.config_package for s in self._systems.items.values() if s.config_package]
+        named = [s.config_package for s in self._systems.items.values()]
+        named += [b.config_package for b in self._optimizers.items.values()]
+        return list(dict.fromkeys(p for p in named if p))  # one plugin may name its package twice
 
 
 def _make_manager() -> pluggy.PluginManager:

@@ -115,7 +115,7 @@ def test_bad_input_gives_one_line_naming_the_choices(tmp_path, args, message):
 def test_an_unknown_plugin_in_mdopt_plugins_gives_one_line(tmp_path):
     done = mdopt(tmp_path, "system=uav_stub", MDOPT_PLUGINS="uav_stub,typo")
     assert done.returncode == 2 and done.stderr.strip().splitlines() == [
-        "mdopt: error: unknown plugin 'typo' in MDOPT_PLUGINS; installed plugins: racecar, report, sensitivity, uav_stub"
+        "mdopt: error: unknown plugin 'typo' in MDOPT_PLUGINS; installed plugins: backends, racecar, report, sensitivity, uav_stub"
     ]
 
 
@@ -123,7 +123,8 @@ def test_help_lists_systems_optimizers_and_groups(tmp_path):
     done = mdopt(tmp_path, "--help")
     assert done.returncode == 0
     for word in ("racecar", "uav_stub", "cma", "twopointsde", "randomsearch", "local", "ray", "mlflow",
-                 "track", "spielberg", "controller", "lqr", "racecar-replay", "report", "paper_popsize"):
+                 "track", "spielberg", "controller", "lqr", "racecar-replay", "report", "paper_popsize", "optuna_tpe",
+                 "pycma", "optuna           any of Optuna's samplers by class name: TPESampler, CmaEsSampler"):
         assert word in done.stdout, word
 
 

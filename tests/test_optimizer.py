@@ -52,6 +52,15 @@ def test_options_set_constructor_arguments_and_unknown_ones_are_named():
         _build("PSO", options={"warp": 2})
 
 
+def test_sigma0_is_read_checked_and_refused_by_nevergrad():
+    assert OptimizerSpec.from_config({"backend": "pycma", "name": "CMA", "sigma0": 1}).sigma0 == 1.0
+    for bad in (0, -0.5, "big", True, math.inf):
+        with pytest.raises(ConfigError, match=r"^optimizer.sigma0=.* must be a positive number"):
+            OptimizerSpec.from_config({"name": "CMA", "sigma0": bad})
+    with pytest.raises(ConfigError, match=r"^optimizer.sigma0 is not a Nevergrad setting .*options.scale"):
+        NevergradOptimizer(OptimizerSpec("nevergrad", "CMA", sigma0=0.2), SPACE, 64, 4, 0)
+
+
 def test_unknown_optimizer_is_named_with_close_matches():
     expected = r"unknown optimizer 'TwoPointDE' in Nevergrad's registry .*did you mean: TwoPointsDE"
     with pytest.raises(ConfigError, match=expected):

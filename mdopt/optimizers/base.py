@@ -19,28 +19,38 @@ from ..space import Params, SearchSpace
 
 @dataclass(frozen=True)
 class OptimizerSpec:
-    """The ``optimizer`` config group: which optimiser and how it is set up."""
+    """The ``optimizer`` config group: which optimiser and how it is set up.
+
+    ``sigma0`` is the initial step size of the CMA-ES backends, in the unit box; a backend
+    that has none refuses it.
+    """
 
     backend: str
     name: str
     popsize: int | str | None = None
     options: Mapping[str, Any] | None = None
+    sigma0: float | None = None
 
     @classmethod
     def from_config(cls, section: Mapping[str, Any]) -> "OptimizerSpec":
-        unknown = set(section) - {"backend", "name", "popsize", "options"}
+        valid = ("backend", "name", "popsize", "options", "sigma0")
+        unknown = set(section) - set(valid)
         if unknown:
-            raise ConfigError(
-                f"unknown optimizer setting(s) {', '.join(sorted(unknown))}; valid: backend, name, popsize, options"
-            )
+            raise ConfigError(f"unknown optimizer setting(s) {', '.join(sorted(unknown))}; valid: {', '.join(valid)}")
         name = section.get("name")
         if not isinstance(name, str) or not name:
             raise ConfigError(f"optimizer.name must be an optimiser name, got {name!r}")
+        sigma0 = section.get("sigma0")
+        if sigma0 is not None and (
+            isinstance(sigma0, bool) or not isinstance(sigma0, (int, float)) or not 0 < sigma0 < math.inf
+        ):
+            raise ConfigError(f"optimizer.sigma0={sigma0!r} must be a positive number (a step in the unit box)")
         return cls(
             backend=str(section.get("backend", "nevergrad")),
             name=name,
             popsize=section.get("popsize"),
             options=dict(section.get("options") or {}),
+            sigma0=None if sigma0 is None else float(sigma0),
         )
 
 

@@ -51,6 +51,11 @@ def _configured(spec: OptimizerSpec) -> Any:
             f"(the paper's six: {', '.join(PAPER_SIX)})"
         )
     family = registry[spec.name]
+    if spec.sigma0 is not None:
+        raise ConfigError(
+            f"optimizer.sigma0 is not a Nevergrad setting (set CMA's step with optimizer.options.scale); "
+            f"got optimizer.sigma0={spec.sigma0:g} for {spec.name!r}"
+        )
     changes: dict[str, Any] = dict(spec.options or {})
     if spec.popsize is not None:
         changes["popsize"] = spec.popsize

@@ -1,0 +1,6 @@
+# Optuna's CMA-ES sampler (the cmaes package); options.restart_strategy=ipop restarts it.
+backend: optuna
+name: CmaEsSampler     # any sampler `mdopt --help` lists for the optuna backend
+popsize: null          # null: the sampler's own; an integer sets it
+sigma0: null           # null: the sampler's own; the initial step
+options: {}            # other keyword arguments of the sampler

@@ -1,0 +1,110 @@
+"""Optuna as an optimiser backend: a study asked and told one trial at a time.
+
+The core's space is translated parameter by parameter into Optuna's distributions (a
+float, on a log scale if ``log``; an integer; a categorical choice; a vector as one float
+per element, named ``name[i]``), so samplers such as TPE model the real values. A trial's
+values are mapped back to the unit box, which the core decodes. The study lives in memory
+and is pickled whole into checkpoints, with the sampler and its RNG.
+"""
+
+from __future__ import annotations
+
+import copy
+import threading
+import warnings
+from typing import Any
+
+import numpy as np
+
+import mdopt
+
+from .optuna_samplers import make_sampler
+
+_LOCK = type(threading.Lock())
+
+
+def distributions(space: mdopt.SearchSpace) -> dict[str, Any]:
+    """One Optuna distribution per free scalar coordinate of ``space``, in the space's order."""
+    from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
+
+    table: dict[str, Any] = {}
+    for p in space.free:
+        if isinstance(p, mdopt.Float):
+            table[p.name] = FloatDistribution(p.lower, p.upper, log=p.log)
+        elif isinstance(p, mdopt.Integer):
+            table[p.name] = IntDistribution(p.lower, p.upper)
+        elif isinstance(p, mdopt.Choice):
+            table[p.name] = CategoricalDistribution(p.choices)
+        elif isinstance(p, mdopt.FloatVector):
+            lower, upper = np.broadcast_to(p.lower, p.size), np.broadcast_to(p.upper, p.size)
+            for column, lo, hi in zip(p.columns(), lower, upper):
+                table[column] = FloatDistribution(float(lo), float(hi))
+        else:
+            raise mdopt.ConfigError(f"the Optuna backend cannot search parameter {p.name!r} of kind {type(p).__name__}")
+    return table
+
+
+def _quiet() -> None:
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # not a log line per trial
+    # Experimental samplers (GP) and the CMA-ES sampler's fallback for choices warn on use.
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    warnings.filterwarnings("ignore", category=UserWarning, module="optuna")
+
+
+class OptunaOptimizer(mdopt.Optimizer):
+    """An Optuna sampler over the free parameters of a search space, minimising the loss."""
+
+    def __init__(self, spec: mdopt.OptimizerSpec, space: mdopt.SearchSpace, seed: int) -> None:
+        super().__init__(space)
+        import optuna
+
+        _quiet()
+        self.name = spec.name
+        self._distributions = distributions(space)
+        self._study = optuna.create_study(sampler=make_sampler(spec, seed), direction="minimize")
+
+    @property
+    def native(self) -> Any:
+        """The underlying ``optuna.Study``, for inspection."""
+        return self._study
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The genetic samplers (NSGA-II, NSGA-III) hold a thread lock, which cannot be pickled:
+        # pickle a copy of the study whose sampler holds none, and name the locks to remake.
+        sampler = self._study.sampler
+        locks = [k for k, v in vars(sampler).items() if isinstance(v, _LOCK)]
+        if not locks:
+            return self.__dict__
+        unlocked = copy.copy(sampler)
+        for name in locks:
+            setattr(unlocked, name, None)
+        study = copy.copy(self._study)
+        study.sampler = unlocked
+        return {**self.__dict__, "_study": study, "_locks": locks}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        locks = state.pop("_locks", [])
+        self.__dict__.update(state)
+        for name in locks:
+            setattr(self._study.sampler, name, threading.Lock())
+        _quiet()  # a resumed run is a fresh process
+
+    def _ask(self) -> tuple[Any, Any]:
+        try:
+            trial = self._study.ask(self._distributions)
+        except Exception as error:  # a bug inside the library, named rather than dumped
+            raise mdopt.OptimizerError(f"Optuna's {self.name} failed in ask: {type(error).__name__}: {error}") from error
+        values = trial.params
+        unit = [
+            p.unit(np.array([values[c] for c in p.columns()]) if isinstance(p, mdopt.FloatVector) else values[p.name])
+            for p in self.space.free
+        ]
+        return trial.number, np.concatenate(unit)
+
+    def _tell(self, token: Any, loss: float) -> None:
+        try:
+            self._study.tell(token, loss)
+        except Exception as error:
+            raise mdopt.OptimizerError(f"Optuna's {self.name} failed in tell: {type(error).__name__}: {error}") from error

@@ -1,0 +1,120 @@
+"""pycma as an optimiser backend: Hansen's reference CMA-ES over the unit box.
+
+A whole generation is asked from ``cma`` at once and handed out one candidate at a time;
+once all its losses are in, cma is told the generation. The box [0, 1] is handled by
+cma's own bound handling (its ``bounds`` option). cma draws its samples from NumPy's global
+RNG unless given a ``randn``; it is given :class:`SeededNormal`, a generator of its own, so
+the strategy (pickled whole into checkpoints) carries its RNG and no other use of NumPy's
+global RNG changes a run.
+"""
+
+from __future__ import annotations
+
+import difflib
+import pickle
+from typing import Any
+
+import numpy as np
+
+import mdopt
+
+NAME = "CMA"
+SIGMA0 = 0.25  # the initial step in the unit box: x0 +- 3 sigma0 covers the box, as cma advises
+
+
+class SeededNormal:
+    """``randn(*shape)`` for cma, from a seeded generator that pickles with the strategy."""
+
+    def __init__(self, seed: int) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self._rng.standard_normal(shape)
+
+
+def _popsize(spec: mdopt.OptimizerSpec, num_workers: int) -> int | None:
+    popsize = spec.popsize
+    if popsize is None:
+        return None
+    if isinstance(popsize, bool) or not isinstance(popsize, int) or popsize < 2:
+        raise mdopt.ConfigError(f"optimizer.popsize={popsize!r} is invalid for pycma; use an integer >= 2 or null")
+    if popsize % num_workers:
+        raise mdopt.ConfigError(
+            f"optimizer.popsize={popsize} is not a multiple of num_workers={num_workers}: pycma tells cma whole "
+            f"generations, and the loop asks num_workers at a time; use {num_workers * -(-popsize // num_workers)}"
+        )
+    return popsize
+
+
+class PycmaOptimizer(mdopt.Optimizer):
+    """cma's ``CMAEvolutionStrategy`` over the free parameters' unit box, started at their initial values.
+
+    A generation is a whole number of the loop's batches (``num_workers``), so each is asked
+    and told whole: without ``popsize``, cma's own (4 + 3 ln d) rounded up to a multiple.
+    """
+
+    def __init__(self, spec: mdopt.OptimizerSpec, space: mdopt.SearchSpace, num_workers: int, seed: int) -> None:
+        super().__init__(space)
+        import cma
+
+        if spec.name != NAME:
+            raise mdopt.ConfigError(f"unknown pycma optimizer {spec.name!r}; choose one of: {NAME}")
+        known = cma.CMAOptions()
+        options: dict[str, Any] = {"bounds": [0.0, 1.0], "verbose": -9}
+        for key, value in (spec.options or {}).items():
+            if key in ("bounds", "randn", "seed", "popsize"):
+                raise mdopt.ConfigError(f"optimizer.options.{key} is set by mdopt for pycma; leave it out")
+            if key not in known:
+                close = difflib.get_close_matches(key, list(known), n=3, cutoff=0.6)
+                hint = f"did you mean {', '.join(close)}? " if close else ""
+                raise mdopt.ConfigError(f"pycma has no option {key!r}; {hint}cma.CMAOptions() lists all {len(known)}")
+            options[key] = value
+        x0, sigma0 = space.unit(space.initial()), spec.sigma0 or SIGMA0
+        popsize = _popsize(spec, num_workers)
+        if popsize is None:
+            own = cma.CMAEvolutionStrategy(x0, sigma0, {**options, "randn": SeededNormal(seed)}).popsize
+            popsize = num_workers * -(-own // num_workers)
+        try:
+            self._es = cma.CMAEvolutionStrategy(x0, sigma0, {**options, "popsize": popsize, "randn": SeededNormal(seed)})
+        except (TypeError, ValueError) as error:  # a value cma refuses
+            raise mdopt.ConfigError(f"pycma refused its options {spec.options}: {error}") from error
+        self._before_ask: bytes | None = None  # the strategy pickled before its last ask (see __getstate__)
+        self._generation: list[np.ndarray] = []  # asked from cma, in its order
+        self._handed = 0  # how many of the generation the loop has asked for
+        self._losses: dict[int, float] = {}
+
+    @property
+    def native(self) -> Any:
+        """The underlying ``cma.CMAEvolutionStrategy``, for inspection."""
+        return self._es
+
+    def __getstate__(self) -> dict[str, Any]:
+        # cma finds the generation it is told among the solutions it handed out by hash(bytes),
+        # which differs in every process: a strategy pickled between ask and tell would not
+        # recognise its own solutions once resumed. So mid-generation, the strategy as it was
+        # before the ask is pickled, and asked again on loading (the same generation: its RNG
+        # is pickled with it).
+        if not self._generation or len(self._losses) == len(self._generation):
+            return {**self.__dict__, "_before_ask": None}
+        return {**self.__dict__, "_es": None}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        if self._es is None:
+            self._es = pickle.loads(self._before_ask)
+            again = self._es.ask()
+            if not np.array_equal(again, self._generation):
+                raise mdopt.OptimizerError("pycma asked again after resuming gave another generation")
+
+    def _ask(self) -> tuple[Any, Any]:
+        if self._handed == len(self._generation):
+            self._before_ask = pickle.dumps(self._es)
+            self._generation, self._handed, self._losses = list(self._es.ask()), 0, {}
+        index = self._handed
+        self._handed += 1
+        return index, self._generation[index]
+
+    def _tell(self, token: Any, loss: float) -> None:
+        self._losses[token] = loss
+        if len(self._losses) == len(self._generation):
+            self._es.tell(self._generation, [self._losses[i] for i in range(len(self._generation))])

@@ -1,0 +1,85 @@
+"""The pycma backend: whole generations, the unit box, seeding, pickling mid-run, bad input."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import mdopt
+from mdopt_backends.pycma_backend import SIGMA0, PycmaOptimizer
+
+BOX = mdopt.SearchSpace([mdopt.FloatVector("x", "decision", 6, -5.0, 5.0, init=4.9)])
+
+
+def _pycma(space, seed=0, num_workers=4, **settings) -> PycmaOptimizer:
+    return PycmaOptimizer(mdopt.OptimizerSpec("pycma", "CMA", **settings), space, num_workers, seed)
+
+
+def test_a_whole_generation_is_asked_from_cma_at_once_and_told_whole(space):
+    optimizer = _pycma(space, num_workers=3, popsize=6)
+    first = [optimizer.ask() for _ in range(3)]
+    assert optimizer.native.countiter == 0 and len(optimizer._generation) == 6
+    for proposal in first:
+        optimizer.tell(proposal, 1.0)
+    rest = [optimizer.ask() for _ in range(3)]
+    for proposal in rest[:2]:
+        optimizer.tell(proposal, 1.0)
+    assert optimizer.native.countiter == 0
+    optimizer.tell(rest[2], 0.5)
+    assert optimizer.native.countiter == 1  # told once all six were in
+
+
+@pytest.mark.parametrize(("num_workers", "popsize"), [(4, 12), (8, 16), (24, 24)])
+def test_cmas_own_population_is_rounded_up_to_whole_batches(space, num_workers, popsize):
+    assert _pycma(space, num_workers=num_workers).native.popsize == popsize  # cma's own: 4 + 3 ln 7 = 9
+
+
+def test_candidates_stay_in_the_box_even_from_its_corner():
+    optimizer = _pycma(BOX, sigma0=0.5)
+    points = [optimizer.space.unit(optimizer.ask().params) for _ in range(50)]
+    assert np.all(np.array(points) >= 0.0) and np.all(np.array(points) <= 1.0)
+
+
+def test_popsize_and_sigma0_reach_cma(space):
+    assert _pycma(space, popsize=12, sigma0=0.1).native.popsize == 12
+    assert _pycma(space, sigma0=0.1).native.sigma0 == 0.1 and _pycma(space).native.sigma0 == SIGMA0
+
+
+def test_same_seed_same_candidates_whatever_numpys_global_rng(space, drive):
+    np.random.seed(1)
+    first = drive(_pycma(space, seed=3), 5, 4)
+    np.random.seed(2)
+    assert drive(_pycma(space, seed=3), 5, 4) == first
+    assert drive(_pycma(space, seed=4), 5, 4) != first
+
+
+def test_a_pickled_strategy_carries_on_as_the_uninterrupted_one(space, drive):
+    whole = drive(_pycma(space), 7, 4)
+    optimizer = _pycma(space)
+    before = drive(optimizer, 4, 4)  # in the middle of cma's second generation of 12
+    np.random.seed(123)
+    assert before + drive(pickle.loads(pickle.dumps(optimizer)), 3, 4) == whole
+
+
+def test_cma_converges_on_the_bowl(drive):
+    rows = drive(_pycma(BOX, num_workers=8, popsize=8), 60, 8)
+    assert np.allclose(np.mean(rows[-8:], axis=0), -2.5, atol=0.1)  # 0.25 of [-5, 5]
+
+
+@pytest.mark.parametrize(
+    ("name", "settings", "message"),
+    [
+        ("CMAES", {}, r"^unknown pycma optimizer 'CMAES'; choose one of: CMA$"),
+        ("CMA", {"popsize": 1}, r"^optimizer.popsize=1 is invalid for pycma; use an integer >= 2 or null$"),
+        ("CMA", {"popsize": "large"}, r"^optimizer.popsize='large' is invalid for pycma"),
+        ("CMA", {"popsize": 10}, r"^optimizer.popsize=10 is not a multiple of num_workers=4: .*; use 12$"),
+        ("CMA", {"options": {"bounds": [0, 2]}}, r"^optimizer.options.bounds is set by mdopt for pycma; leave it out$"),
+        ("CMA", {"options": {"CMA_nope": 1}}, r"^pycma has no option 'CMA_nope'"),
+    ],
+)
+def test_bad_settings_are_named_in_one_line(space, name, settings, message):
+    with pytest.raises(mdopt.ConfigError, match=message) as caught:
+        PycmaOptimizer(mdopt.OptimizerSpec("pycma", name, **settings), space, 4, 0)
+    assert "\n" not in str(caught.value)
