@@ -1,7 +1,7 @@
 # mdopt's primary config. Pick options on the command line: `mdopt system=uav_stub optimizer=pso`.
 defaults:
   - system: ???          # set on the command line: an installed system (mdopt --help lists them)
-  - optimizer: cma       # cma, twopointsde, noisyde, pso, oneplusone, randomsearch, or optimizer.name=<Nevergrad name>
+  - optimizer: cma       # cma, twopointsde, noisyde, pso, oneplusone, randomsearch, or optimizer.name=<Nevergrad name>; plugins add more (mdopt --help)
   - executor: local      # local (worker processes), ray (Ray actors), serial (debugging)
   - tracking: mlflow     # mlflow (sqlite:///mlflow.db in the launch directory), none
   - _self_
