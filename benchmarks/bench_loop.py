@@ -8,6 +8,12 @@ baseline measured in the same process. The three are measured in turn within eac
 the repeats; the ratio is the median of the per-repeat ratios.
 
     python benchmarks/bench_loop.py [--budget 16000] [--repeats 5] [--num-workers 8] [--optimizers CMA ...]
+
+With ``--head``, it measures instead the head's time per evaluation (ask, tell, decoding,
+statistics, history row, checkpoints) per backend in the race car's 106 dimensions, with
+batches of 24 (``--num-workers``), around an evaluator that costs next to nothing.
+
+    python benchmarks/bench_loop.py --head [--budget 2400] [--repeats 3] [--num-workers 24] [--backends pycma:CMA ...]
 """
 
 from __future__ import annotations
@@ -28,6 +34,9 @@ from mdopt.testing import quadratic_system
 
 PARAMS = {f"x{i}": {"subspace": ("physical", "decision", "control")[i % 3], "lower": -1.0, "upper": 1.0}
           for i in range(6)}
+# The race car's shape: 100 race-line offsets and 6 scalars.
+RACECAR_PARAMS = {**PARAMS, "line": {"subspace": "decision", "size": 100, "lower": -1.0, "upper": 1.0}}
+HEAD_BACKENDS = ["nevergrad:CMA", "pycma:CMA", "optuna:CmaEsSampler", "optuna:TPESampler"]
 
 
 class _Plugin:
@@ -36,10 +45,11 @@ class _Plugin:
         register(quadratic_system("quadratic"))
 
 
-def mdopt_rate(budget: int, optimizer: str, tracking: str, workdir: Path, num_workers: int) -> float:
+def mdopt_rate(budget: int, optimizer: str, tracking: str, workdir: Path, num_workers: int,
+               backend: str = "nevergrad", params: dict = PARAMS) -> float:
     config = {
-        "system": {"name": "quadratic", "params": PARAMS},
-        "optimizer": {"backend": "nevergrad", "name": optimizer, "popsize": None, "options": {}},
+        "system": {"name": "quadratic", "params": params},
+        "optimizer": {"backend": backend, "name": optimizer, "popsize": None, "options": {}},
         "executor": {"name": "serial"},
         "tracking": {"name": tracking, "uri": None, "experiment": "bench"},
         "budget": budget, "num_workers": num_workers, "seed": 0, "penalty": 99999.0, "max_failure_rate": 0.5,
@@ -62,14 +72,33 @@ def nevergrad_rate(budget: int, optimizer: str, num_workers: int) -> float:
     return budget / (time.perf_counter() - start)
 
 
+def head_costs(budget: int, repeats: int, num_workers: int, backends: list[str], workdir: Path) -> None:
+    """Milliseconds of head time per evaluation, per ``backend:name``, in the race car's 106 dimensions."""
+    print(f"head time per evaluation: 106 dimensions, budget {budget}, batch {num_workers}, median of {repeats}")
+    rates: dict[str, list[float]] = {backend: [] for backend in backends}
+    for _ in range(repeats):  # the backends in turn within each repeat, as the VM's speed drifts
+        for both in backends:
+            backend, name = both.split(":")
+            rates[both].append(mdopt_rate(budget, name, "none", workdir, num_workers, backend, RACECAR_PARAMS))
+    for both, measured in rates.items():
+        print(f"{both:<24}{1000.0 / statistics.median(measured):>8.3f} ms", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--budget", type=int, default=16000)
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--num-workers", type=int, default=8)
+    parser.add_argument("--budget", type=int, default=None, help="16000; 2400 with --head")
+    parser.add_argument("--repeats", type=int, default=None, help="5; 3 with --head")
+    parser.add_argument("--num-workers", type=int, default=None, help="8; 24 with --head")
     parser.add_argument("--optimizers", nargs="+", default=list(PAPER_SIX), help="Nevergrad names")
+    parser.add_argument("--head", action="store_true", help="the head's time per evaluation, per backend")
+    parser.add_argument("--backends", nargs="+", default=HEAD_BACKENDS, help="with --head: backend:name pairs")
     args = parser.parse_args()
     register_plugin(_Plugin(), "bench")
+    if args.head:
+        with tempfile.TemporaryDirectory() as tmp:
+            head_costs(args.budget or 2400, args.repeats or 3, args.num_workers or 24, args.backends, Path(tmp))
+        return
+    args.budget, args.repeats, args.num_workers = args.budget or 16000, args.repeats or 5, args.num_workers or 8
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
         n = args.num_workers
