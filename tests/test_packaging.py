@@ -1,4 +1,4 @@
-"""The three distributions build without a warning and ship every config and track file."""
+"""The four distributions build without a warning and ship every config and track file."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ DISTRIBUTIONS = {
     ".": ("mdopt-", {"conf": "mdopt/conf"}),
     "plugins/uav_stub": ("mdopt_uav_stub-", {"mdopt_uav_stub": "mdopt_uav_stub"}),
     "plugins/racecar": ("mdopt_racecar-", {"mdopt_racecar": "mdopt_racecar"}),
+    "plugins/backends": ("mdopt_backends-", {"mdopt_backends": "mdopt_backends"}),
 }
 
 
