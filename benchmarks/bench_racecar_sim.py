@@ -61,7 +61,7 @@ def main() -> None:
 
     vehicle, profile = VehicleParams(), SimProfile.named("current")
     track = Track.named("spielberg")
-    path = RaceLine.build(track, np.zeros(100), speed=CurvatureSpeed(v_min=1.5, v_max=10.0))
+    path = RaceLine.build(track, np.zeros(100), speed=CurvatureSpeed(v_min=1.5, v_max=6.0))
     rollout = Rollout(track, profile=profile)
     p = vehicle.as_array()
 
@@ -106,14 +106,14 @@ def _evaluation() -> tuple[RacecarEvaluator, Candidate]:
         track=TrackSource("spielberg"), controller="pure_pursuit", controller_variant="mdopt", softening=1.0,
         profile="current", simulator="current", steer_delay=None, laps=2, time_limit=240.0, speed_kind="curvature",
         speed_window=0.05, speed_window_unit="lap", speed_edges="wrap", a_lat=8.0, a_accel=6.0, a_brake=8.0,
-        penalty="progress", line_margin=0.0, raceline_construction="offset",
+        penalty="progress", line_margin=0.0,
     )
     space = SearchSpace.from_table({
         "mass": {"subspace": "physical", "lower": 3.0, "upper": 4.0, "init": 3.74},
         "lf": {"subspace": "physical", "lower": 0.147, "upper": 0.17, "init": 0.15875},
         "offsets": {"subspace": "decision", "size": 100, "lower": -0.5, "upper": 0.5, "init": 0.0},
         "v_min": {"subspace": "decision", "lower": 0.5, "upper": 2.0, "init": 1.5},
-        "v_max": {"subspace": "decision", "lower": 6.0, "upper": 15.0, "init": 10.0},
+        "v_max": {"subspace": "decision", "lower": 6.0, "upper": 15.0, "init": 6.0},
         "lookahead": {"subspace": "control", "lower": 0.2, "upper": 2.0, "init": 1.5},
     })
     return RacecarEvaluator(settings), Candidate(index=0, generation=0, params=space.initial(), seed=0)

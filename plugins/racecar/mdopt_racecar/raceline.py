@@ -1,12 +1,16 @@
 """The race line: the decision subspace, N lateral offsets turned into a smooth closed path with speeds.
 
-Control point i sits on centerline sample ``round(i n / N)`` (so the control points are
-evenly spaced along the centerline, to within half a sample) and is shifted along the
-right-pointing normal by ``offsets[i] * (w_right + w_left) / 2`` of that sample. With the
-paper's ``offsets[i]`` in [-0.5, 0.5] the shift reaches half the half-width either side;
-all zeros give the centerline's own samples. A periodic quintic interpolating spline
-(the paper's choice; chord-length parameter) through the control points is resampled at
-uniform arc length, with heading and curvature from its analytic derivatives.
+Two constructions turn the offsets into a line (``system.raceline.construction``):
+
+* ``offset`` (mdopt's default, :mod:`.raceline_offset`): the lightly smoothed centerline
+  moved along its normal by a periodic cubic spline of the offsets over arc length, so
+  all-zero offsets give the centerline itself on any track;
+* ``paper`` (:mod:`.raceline_paper`): TunerCar's periodic quintic spline through control
+  points on the track file's own points, sampled at 1000 parameter values.
+
+Either way offset ``p_i`` moves control point i by ``p_i`` times the local half-width
+along a right-pointing normal, so the paper's bounds [-0.5, 0.5] reach half the
+half-width either side.
 
 Building raises only for malformed input (a wrong shape, NaN). A bad candidate builds
 fine, and :meth:`RaceLine.validate` says in a reason string whether the line leaves the
@@ -19,20 +23,82 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from numbers import Real
+from typing import Protocol
 
 import numpy as np
-from numba import njit
-from scipy.interpolate import splev, splprep
 
 from mdopt import ConfigError
 
+from .raceline_offset import DEFAULT_SMOOTHING, OffsetConstruction
+from .raceline_paper import PaperConstruction
 from .speed_profile import SpeedParams, speed_profile
-from .track import DEFAULT_SPACING, Track
-from .track_geometry import resample_closed
+from .track import Track
+from .track_geometry import Sampled
 
 #: Control points per lap in the paper's code: 100 on Spielberg (110 on Monza).
 DEFAULT_CONTROL_POINTS = 100
-DEGREE = 5
+#: Metres between control points at most with ``control_points=auto``.
+DEFAULT_MAX_SPACING = 3.5
+CONSTRUCTIONS = ("offset", "paper")
+
+
+class Construction(Protocol):
+    """How offsets become a line on one track: ``anchors`` (N, 2) are the control points at
+    zero offset, ``normals`` (N, 2) the unit directions an offset moves them, ``half_widths``
+    (N,) the metres an offset of 1 moves."""
+
+    name: str
+    count: int
+    anchors: np.ndarray
+    normals: np.ndarray
+    half_widths: np.ndarray
+
+    def geometry(self, offsets: np.ndarray) -> tuple[Sampled, np.ndarray]: ...
+
+
+def construction_for(kind: str, track: Track, count: int, *, smoothing: float = DEFAULT_SMOOTHING) -> Construction:
+    """The construction ``kind`` (one of :data:`CONSTRUCTIONS`) for ``count`` control points on ``track``."""
+    if kind == "offset":
+        return OffsetConstruction(track, count, smoothing=smoothing)
+    if kind == "paper":
+        return PaperConstruction(track, count)
+    raise ConfigError(f"unknown system.raceline.construction {kind!r}; choose one of: {', '.join(CONSTRUCTIONS)}")
+
+
+@dataclass(frozen=True)
+class RaceLineSettings:
+    """How a run builds its race lines: ``system.control_points`` and ``system.raceline.*``.
+
+    ``control_points`` is a count or ``"auto"`` (one every ``max_spacing`` metres of the
+    centerline, at least 6); ``init`` a race line file the initial offsets follow.
+    """
+
+    construction: str = "offset"
+    control_points: int | str = DEFAULT_CONTROL_POINTS
+    smoothing: float = DEFAULT_SMOOTHING
+    max_spacing: float = DEFAULT_MAX_SPACING
+    init: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.construction not in CONSTRUCTIONS:
+            raise ConfigError(f"unknown system.raceline.construction {self.construction!r}; "
+                              f"choose one of: {', '.join(CONSTRUCTIONS)}")
+        points = self.control_points
+        if points != "auto" and (isinstance(points, bool) or not isinstance(points, int) or points < 6):
+            raise ConfigError(f"system.control_points must be an integer >= 6 or auto, got {points!r}")
+        if not (isinstance(self.max_spacing, Real) and math.isfinite(self.max_spacing) and self.max_spacing > 0):
+            raise ConfigError(f"system.raceline.max_spacing must be a positive number of metres, "
+                              f"got {self.max_spacing!r}")
+
+    def count(self, track: Track) -> int:
+        """The number of control points on ``track``."""
+        if self.control_points == "auto":
+            return max(6, math.ceil(track.clength / self.max_spacing))
+        return int(self.control_points)
+
+    def construction_on(self, track: Track) -> Construction:
+        """The construction for this run's control points on ``track``."""
+        return construction_for(self.construction, track, self.count(track), smoothing=self.smoothing)
 
 
 @dataclass(frozen=True)
@@ -49,75 +115,15 @@ class RaceLineLimits:
             raise ConfigError(f"RaceLineLimits.max_curvature must be positive (1/m), got {self.max_curvature!r}")
 
 
-@njit(cache=True)
-def _horner(breaks, centers, derivs, t, nu):  # type: ignore[no-untyped-def]
-    # derivs[nu][k, j] is the k-th Taylor coefficient of the nu-th derivative of piece j.
-    coef = derivs[nu]
-    top = coef.shape[0] - 1
-    pieces = breaks.shape[0] - 1
-    out = np.empty((t.shape[0], 2))
-    j = 0
-    for q in range(t.shape[0]):
-        if t[q] < breaks[j] or t[q] >= breaks[j + 1]:  # t is usually sorted: walk, else search
-            j = min(max(np.searchsorted(breaks, t[q], side="right") - 1, 0), pieces - 1)
-        d = t[q] - centers[j]
-        x, y = coef[top, j, 0], coef[top, j, 1]
-        for k in range(top - 1, -1, -1):
-            x = x * d + coef[k, j, 0]
-            y = y * d + coef[k, j, 1]
-        out[q, 0], out[q, 1] = x, y
-    return out
-
-
-class _Piecewise:
-    """A piecewise polynomial plane curve, evaluated with a jitted Horner's rule.
-
-    ``coef[k, j]`` is the k-th Taylor coefficient of piece j about ``centers[j]``; the
-    piece spans ``breaks[j]`` to ``breaks[j + 1]``. This is several times faster on a few
-    thousand points than calling the B-spline itself.
-    """
-
-    def __init__(self, breaks: np.ndarray, centers: np.ndarray, coef: np.ndarray) -> None:
-        self.breaks, self.centers = breaks, centers
-        degree = coef.shape[0] - 1
-        derivs = []
-        for nu in range(3):
-            scale = np.array([math.factorial(k) / math.factorial(k - nu) for k in range(nu, degree + 1)])
-            derivs.append(np.ascontiguousarray(coef[nu:] * scale[:, None, None]))
-        self.derivs = tuple(derivs)
-
-    def __call__(self, t: np.ndarray, nu: int) -> np.ndarray:
-        return _horner(self.breaks, self.centers, self.derivs, np.ascontiguousarray(t, dtype=np.float64), nu)
-
-
-def control_indices(track: Track, n: int) -> np.ndarray:
-    """The centerline samples the n control points sit on."""
-    return np.round(np.arange(n) * (track.n_points / n)).astype(np.int64) % track.n_points
-
-
-def _spline(points: np.ndarray) -> tuple[_Piecewise, float]:
-    """The periodic quintic interpolating spline through closed-loop points, and its period."""
-    closed = np.vstack((points, points[:1]))
-    chord = np.maximum(np.hypot(*np.diff(closed, axis=0).T), 1e-9)
-    u = np.concatenate(([0.0], np.cumsum(chord)))
-    # FITPACK's periodic interpolation (s=0) is the same spline as make_interp_spline's
-    # periodic one, without its dense LAPACK solves, which cost milliseconds when BLAS
-    # threads compete with other workers.
-    tck, _ = splprep([closed[:, 0], closed[:, 1]], u=u, k=DEGREE, s=0.0, per=1, quiet=1)
-    # Taylor coefficients about each piece's midpoint, clear of the knots where the
-    # fifth derivative jumps.
-    mid = 0.5 * (u[:-1] + u[1:])
-    coef = np.stack([np.column_stack(splev(mid, tck, der=nu)) / math.factorial(nu) for nu in range(DEGREE + 1)])
-    return _Piecewise(u, mid, coef), float(u[-1])
-
-
 @dataclass(frozen=True, eq=False, repr=False)
 class RaceLine:
-    """A closed race line sampled uniformly by arc length, with a target speed at each point.
+    """A closed race line with a target speed at each point.
 
     ``px, py`` (m), ``ppsi`` (rad, wrapped to (-pi, pi]), ``pkappa`` (1/m, positive left),
-    ``ps`` (arc length, ``ps[0] = 0`` at control point 0), ``pv`` (m/s); ``plength`` closes
-    the lap. ``control_points`` (N, 2) and ``offsets`` (N,) are what it was built from.
+    ``ps`` (length along the polyline, ``ps[0] = 0`` at control point 0), ``pv`` (m/s);
+    ``plength`` closes the lap. ``control_points`` (N, 2) and ``offsets`` (N,) are what it
+    was built from. The ``offset`` construction samples it every 0.1 m; the paper's at
+    1000 points nearly evenly.
     """
 
     px: np.ndarray
@@ -140,28 +146,28 @@ class RaceLine:
 
     @classmethod
     def build(cls, track: Track, offsets: np.ndarray, *, speed: SpeedParams,
-              spacing: float = DEFAULT_SPACING) -> "RaceLine":
-        """The race line through ``len(offsets)`` control points, with the speed profile ``speed``."""
+              construction: Construction | None = None) -> "RaceLine":
+        """The race line through ``offsets`` with the speed profile ``speed``.
+
+        ``construction`` (made once per track, see :func:`construction_for`) defaults to
+        the ``offset`` one for ``len(offsets)`` control points.
+        """
         p = np.asarray(offsets, dtype=float)
-        if p.ndim != 1 or len(p) <= DEGREE or len(p) > track.n_points // 2:
-            raise ConfigError(
-                f"race line offsets must be a 1-D array of {DEGREE + 1} to {track.n_points // 2} values, "
-                f"got shape {p.shape}"
-            )
+        if p.ndim == 1 and construction is None:
+            construction = OffsetConstruction(track, len(p))
+        if construction is None or p.shape != (construction.count,):
+            count = construction.count if construction is not None else "N"
+            raise ConfigError(f"race line offsets must be a 1-D array of {count} values, got shape {p.shape}")
         if not np.all(np.isfinite(p)):
             raise ConfigError("race line offsets must be finite numbers")
-        if not (isinstance(spacing, Real) and math.isfinite(spacing) and spacing > 0):
-            raise ConfigError(f"race line spacing must be a positive number of metres, got {spacing!r}")
-        idx = control_indices(track, len(p))
-        shift = p * 0.5 * (track.w_right[idx] + track.w_left[idx])
-        points = np.column_stack((track.cx[idx] + shift * track.nx[idx], track.cy[idx] + shift * track.ny[idx]))
-        curve, period = _spline(points)
-        line = resample_closed(curve, period, spacing)
-        n = len(line.x)
-        ds = line.length / n
+        line, points = construction.geometry(p)
+        closing = np.hypot(np.diff(np.append(line.x, line.x[0])), np.diff(np.append(line.y, line.y[0])))
+        ps = np.concatenate(([0.0], np.cumsum(closing[:-1])))
+        length = float(ps[-1] + closing[-1])
         return cls(
-            px=line.x, py=line.y, ppsi=line.psi, pkappa=line.kappa, ps=np.arange(n) * ds,
-            pv=speed_profile(line.kappa, ds, speed), plength=line.length, control_points=points, offsets=p, track=track,
+            px=line.x, py=line.y, ppsi=line.psi, pkappa=line.kappa, ps=ps,
+            pv=speed_profile(line.kappa, length / len(ps), speed), plength=length, control_points=points, offsets=p,
+            track=track,
         )
 
     def __repr__(self) -> str:
@@ -169,7 +175,7 @@ class RaceLine:
 
     @property
     def spacing(self) -> float:
-        """Arc length between consecutive points, m."""
+        """Mean length between consecutive points, m."""
         return self.plength / len(self.px)
 
     def with_speed(self, speed: SpeedParams) -> "RaceLine":

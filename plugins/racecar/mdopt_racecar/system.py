@@ -16,7 +16,9 @@ every option that is left null (``profile.py``).
 
 from __future__ import annotations
 
+import functools
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
@@ -28,7 +30,8 @@ from mdopt import Candidate, ConfigError, Outcome, SearchSpace, SpaceError, Syst
 from .actuation import SimProfile
 from .controllers import LQR, ControllerConfig, PaperLQR, PaperStanley, PurePursuit, Stanley
 from .profile import check_choice, check_profile, choice, resolve, stanley_bounds
-from .raceline import RaceLine, RaceLineLimits
+from .raceline import CONSTRUCTIONS, DEFAULT_CONTROL_POINTS, Construction, RaceLine, RaceLineLimits, RaceLineSettings
+from .raceline_file import initial_offsets
 from .rollout import Rollout, RolloutResult, check_length
 from .speed_profile import EDGES, WINDOW_UNITS, CurvatureSpeed, FrictionSpeed, SpeedParams
 from .track_source import TrackSource
@@ -44,7 +47,6 @@ SPEED_PROFILES = ("curvature", "friction")
 VARIANTS = ("mdopt", "paper")  # of Stanley and LQR
 VARIANT_CONTROLLERS = ("stanley", "lqr")
 SIMULATORS = tuple(SimProfile.PROFILES)
-RACELINE_CONSTRUCTIONS = ("offset", "paper")
 METRICS = ("lap_1", "lap_2", "collision", "progress", "max_abs_beta", "max_lat_accel", "mean_speed", "steps")
 
 
@@ -70,7 +72,7 @@ class RacecarSettings:
     a_brake: float
     penalty: str
     line_margin: float
-    raceline_construction: str  # offset or paper; read by the race line's construction
+    raceline: RaceLineSettings = RaceLineSettings()
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> "RacecarSettings":
@@ -89,7 +91,6 @@ class RacecarSettings:
             raise ConfigError("system.speed_profile.window_unit needs system.speed_profile.window set as well")
         if "window_unit" not in speed and speed.get("window") is not None:
             unit = "m"  # a run recorded before window_unit existed, when the window was in metres
-        raceline = system.get("raceline") or {}
         settings = cls(
             track=TrackSource.from_config(track),
             controller=name,
@@ -110,8 +111,7 @@ class RacecarSettings:
             a_brake=float(speed.get("a_brake", 8.0)),
             penalty=resolve(profile, "penalty", system.get("penalty"), PENALTIES),
             line_margin=float(system.get("line_margin", 0.0)),
-            raceline_construction=resolve(profile, "raceline.construction", raceline.get("construction"),
-                                          RACELINE_CONSTRUCTIONS),
+            raceline=_raceline_settings(system, profile),
         )
         try:
             settings.curvature_speed(1.0, 1.0)  # checks the window
@@ -135,6 +135,18 @@ def _number(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{where} must be a number, got {value!r}")
     return float(value)
+
+
+def _raceline_settings(system: Mapping[str, Any], profile: str) -> RaceLineSettings:
+    table = dict(system.get("raceline") or {})
+    defaults = RaceLineSettings()
+    return RaceLineSettings(
+        construction=resolve(profile, "raceline.construction", table.get("construction"), CONSTRUCTIONS),
+        control_points=system.get("control_points", DEFAULT_CONTROL_POINTS),
+        smoothing=float(table.get("smoothing", defaults.smoothing)),
+        max_spacing=float(table.get("max_spacing", defaults.max_spacing)),
+        init=table.get("init"),
+    )
 
 
 def vehicle_for(params: Any) -> VehicleParams:
@@ -178,6 +190,7 @@ class RacecarEvaluator:
         self.rollout = Rollout(self.track, profile=settings.sim_profile(), time_limit=settings.time_limit,
                                laps=settings.laps)
         self.limits = RaceLineLimits(margin=settings.line_margin)
+        self.construction = settings.raceline.construction_on(self.track)
 
     def penalty(self, progress: float) -> float | None:
         if self.settings.penalty == "flat":
@@ -185,7 +198,8 @@ class RacecarEvaluator:
         return self.settings.time_limit * (2.0 - progress)
 
     def race_line(self, params: Any) -> RaceLine:
-        return RaceLine.build(self.track, np.asarray(params["offsets"]), speed=speed_for(self.settings, params))
+        return RaceLine.build(self.track, np.asarray(params["offsets"]), speed=speed_for(self.settings, params),
+                              construction=self.construction)
 
     def evaluate(self, candidate: Candidate) -> Outcome:
         params = candidate.params
@@ -210,7 +224,17 @@ def _nan_metrics() -> dict[str, float]:
 def setup(config: Mapping[str, Any]) -> SystemSetup:
     """Set the race car up for a run from the composed config."""
     settings = RacecarSettings.from_config(config)
+    track = settings.track.load()  # fail now, on the head node, if the track cannot be loaded
+    count = settings.raceline.count(track)
+    if not 6 <= count <= track.n_points // 2:
+        raise SpaceError(f"system.control_points={count} must be between 6 and {track.n_points // 2} on this track")
+    # The resolved count goes into the run's config (config.yaml), and to the workers.
+    config["system"]["control_points"] = count
+    settings = replace(settings, raceline=replace(settings.raceline, control_points=count))
+    construction = settings.raceline.construction_on(track)  # checked here, not first in a worker
     table = dict(config["system"].get("params") or {})
+    if "offsets" in table:
+        table["offsets"] = _offsets_entry(dict(table["offsets"]), settings, construction)
     expected_controller = CONTROLLER_PARAMS[settings.controller]
     control = dict((config.get("controller") or {}).get("params") or {})
     if settings.controller == "stanley" and isinstance(control.get("k"), Mapping):
@@ -221,10 +245,6 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
     if overlap:
         raise SpaceError(f"parameter(s) {', '.join(sorted(overlap))} appear in both system.params and controller.params")
     space = SearchSpace.from_table({**table, **control})
-    track = settings.track.load()  # fail now, on the head node, if the track cannot be loaded
-    points = space["offsets"].width
-    if not 6 <= points <= track.n_points // 2:
-        raise SpaceError(f"system.control_points={points} must be between 6 and {track.n_points // 2} on this track")
     from .picture import best_artifacts
 
     return SystemSetup(
@@ -234,6 +254,26 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
         objective_label=f"time for {settings.laps} laps [s]",
         artifacts=lambda best, run_dir: best_artifacts(settings, best.candidate.params, run_dir),
     )
+
+
+def _offsets_entry(entry: dict[str, Any], settings: RacecarSettings, construction: Construction) -> dict[str, Any]:
+    """The offsets' search-space entry sized by the control points, started on the init line if any."""
+    count = construction.count
+    entry["size"] = count
+    path = settings.raceline.init
+    if path:
+        init, warning = initial_offsets(construction, path, scale=settings.track.scale,
+                                        lower=entry.get("lower", -np.inf), upper=entry.get("upper", np.inf))
+        if warning:
+            _warn(warning)
+        entry["init"] = [float(v) for v in init]
+    return entry
+
+
+@functools.lru_cache(maxsize=None)
+def _warn(message: str) -> None:
+    # Once per process: the CLI sets a run up twice (to validate, then to run it).
+    print(f"mdopt: warning: {message}", file=sys.stderr)
 
 
 @dataclass(frozen=True)

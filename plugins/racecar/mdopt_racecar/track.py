@@ -48,7 +48,9 @@ class Track:
     ``nx, ny``   unit normal pointing right: (sin psi, -cos psi)
     ===========  ==================================================================
 
-    Every array is float64, C-contiguous and read-only.
+    ``source_points`` (k, 4) holds x, y, w_right and w_left of the points the track was
+    made from: a file's own rows (the paper's race line sits on them), or, for a generated
+    layout, the samples themselves. Every array is float64, C-contiguous and read-only.
     """
 
     name: str
@@ -62,6 +64,7 @@ class Track:
     w_left: np.ndarray
     nx: np.ndarray
     ny: np.ndarray
+    source_points: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(np.asarray(self.cx))
@@ -72,6 +75,14 @@ class Track:
             array.flags.writeable = False
             object.__setattr__(self, key, array)
         object.__setattr__(self, "clength", float(self.clength))
+        points = self.source_points
+        if points is None:
+            points = np.column_stack((self.cx, self.cy, self.w_right, self.w_left))
+        points = np.array(points, dtype=np.float64, order="C")
+        if points.ndim != 2 or points.shape[1] != 4:
+            raise ConfigError(f"track {self.name!r}: source_points must be (k, 4), got shape {points.shape}")
+        points.flags.writeable = False
+        object.__setattr__(self, "source_points", points)
 
     def __repr__(self) -> str:
         return f"Track({self.name!r}, {self.n_points} points, {self.clength:.1f} m, {self.direction})"
@@ -82,6 +93,7 @@ class Track:
     def from_samples(
         cls, name: str, x: np.ndarray, y: np.ndarray, psi: np.ndarray, kappa: np.ndarray,
         w_right: np.ndarray, w_left: np.ndarray, length: float, *, source: str | None = None,
+        source_points: np.ndarray | None = None,
     ) -> "Track":
         """A track from points already uniform in arc length, checked to be a simple loop."""
         source = source or name
@@ -98,7 +110,7 @@ class Track:
         n = len(x)
         return cls(
             name=name, cx=x, cy=y, cs=np.arange(n) * (length / n), clength=length, cpsi=psi, ckappa=kappa,
-            w_right=w_right, w_left=w_left, nx=np.sin(psi), ny=-np.cos(psi),
+            w_right=w_right, w_left=w_left, nx=np.sin(psi), ny=-np.cos(psi), source_points=source_points,
         )
 
     @classmethod
@@ -131,7 +143,8 @@ class Track:
         sampled = resample_closed(spline, float(t[-1]), spacing)
         widths = [np.interp(sampled.t, t, np.append(w, w[0])) for w in columns[2:]]
         return cls.from_samples(
-            name, sampled.x, sampled.y, sampled.psi, sampled.kappa, widths[0], widths[1], sampled.length, source=source
+            name, sampled.x, sampled.y, sampled.psi, sampled.kappa, widths[0], widths[1], sampled.length, source=source,
+            source_points=np.column_stack(columns),
         )
 
     @classmethod
@@ -173,6 +186,7 @@ class Track:
         return Track(
             name=self.name, cx=self.cx * f, cy=self.cy * f, cs=self.cs * f, clength=self.clength * f, cpsi=self.cpsi,
             ckappa=self.ckappa / f, w_right=self.w_right * f, w_left=self.w_left * f, nx=self.nx, ny=self.ny,
+            source_points=self.source_points * f,
         )
 
     @functools.cached_property

@@ -36,7 +36,7 @@ def _header(line: str, source: str) -> list[int]:
     return [names.index(name) for name in COLUMNS]
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
     try:
         float(text)
     except ValueError:
@@ -44,23 +44,27 @@ def _is_number(text: str) -> bool:
     return True
 
 
+def read_text(path: str | Path, kind: str) -> str:
+    """The text of a file, or a one-line ConfigError naming it as a ``kind`` file."""
+    try:
+        return Path(path).read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{kind} file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read {kind} file {path}: {exc}") from None
+
+
 def read_centerline_csv(path: str | Path, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Points and widths of a centerline file, times ``scale``: (x, y, w_right, w_left)."""
     source = str(path)
     if not (isinstance(scale, Real) and not isinstance(scale, bool) and math.isfinite(scale) and scale > 0):
         raise ConfigError(f"track scale must be a positive number, got {scale!r} (for {source})")
-    try:
-        text = Path(path).read_text()
-    except FileNotFoundError:
-        raise ConfigError(f"track file not found: {source}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read track file {source}: {exc}") from None
-
+    text = read_text(path, "track")
     lines = [(k + 1, line) for k, line in enumerate(text.splitlines()) if line.strip()]
     if not lines:
         raise ConfigError(f"{source}: the file is empty; expected a header '# {', '.join(COLUMNS)}' and rows")
     first = lines[0][1]
-    if not first.lstrip().startswith("#") and all(_is_number(f) for f in first.split(",")):
+    if not first.lstrip().startswith("#") and all(is_number(f) for f in first.split(",")):
         raise ConfigError(f"{source}: missing header; the first line must be '# {', '.join(COLUMNS)}'")
     columns = _header(first, source)
     width = max(columns) + 1

@@ -130,9 +130,10 @@ def _nearest_segment(cx, cy, start, qx, qy):  # type: ignore[no-untyped-def]
 def walk_projection(cx, cy, cs, length, qx, qy, window):  # type: ignore[no-untyped-def]
     """Project an ordered path onto a closed polyline: (segment index, s, offset right) per point.
 
-    The first point is matched against every vertex; each later one only within ``window``
-    vertices of the previous match, which follows a path that moves a little at a time
-    along the polyline and never jumps to a distant part of it that happens to be close.
+    The first point is matched against every vertex; each later one by walking from the
+    previous match towards the nearer neighbour while the distance falls, at most
+    ``window`` vertices, which follows a path that moves a little at a time along the
+    polyline and never jumps to a distant part of it that happens to be close.
     """
     n, m = cx.shape[0], qx.shape[0]
     spacing = length / n
@@ -141,17 +142,30 @@ def walk_projection(cx, cy, cs, length, qx, qy, window):  # type: ignore[no-unty
     offset = np.empty(m)
     prev = -1
     for k in range(m):
-        best, best_d = 0, np.inf
-        lo, hi = (0, n) if prev < 0 else (prev - window, prev + window + 1)
-        for i in range(lo, hi):
-            v = i % n
-            d = (cx[v] - qx[k]) ** 2 + (cy[v] - qy[k]) ** 2
-            if d < best_d:
-                best, best_d = v, d
+        x, y = qx[k], qy[k]
+        if prev < 0:
+            best, best_d = 0, np.inf
+            for v in range(n):
+                d = (cx[v] - x) ** 2 + (cy[v] - y) ** 2
+                if d < best_d:
+                    best, best_d = v, d
+        else:
+            best = prev
+            best_d = (cx[best] - x) ** 2 + (cy[best] - y) ** 2
+            for direction in (1, -1):
+                moved = False
+                for _ in range(window):
+                    v = (best + direction) % n
+                    d = (cx[v] - x) ** 2 + (cy[v] - y) ** 2
+                    if d >= best_d:
+                        break
+                    best, best_d, moved = v, d, True
+                if moved:
+                    break
         prev = best
         before = (best - 1) % n
-        t0, d0, o0 = _nearest_segment(cx, cy, before, qx[k], qy[k])
-        t1, d1, o1 = _nearest_segment(cx, cy, best, qx[k], qy[k])
+        t0, d0, o0 = _nearest_segment(cx, cy, before, x, y)
+        t1, d1, o1 = _nearest_segment(cx, cy, best, x, y)
         if d1 <= d0:
             index[k], s[k], offset[k] = best, cs[best] + t1 * spacing, o1
         else:

@@ -26,8 +26,21 @@ def settings(*overrides: str) -> RacecarSettings:
     return RacecarSettings.from_config(compose_config(*overrides))
 
 
+def flat(s: object, prefix: str = "") -> dict[str, object]:
+    """Every setting by its dotted name, nested settings (``raceline.construction``) included."""
+    out: dict[str, object] = {}
+    for f in dataclasses.fields(s):  # type: ignore[arg-type]
+        value = getattr(s, f.name)
+        if dataclasses.is_dataclass(value):
+            out.update(flat(value, f"{prefix}{f.name}."))
+        else:
+            out[f"{prefix}{f.name}"] = value
+    return out
+
+
 def changed(a: RacecarSettings, b: RacecarSettings) -> set[str]:
-    return {f.name for f in dataclasses.fields(a) if getattr(a, f.name) != getattr(b, f.name)}
+    left, right = flat(a), flat(b)
+    return {name for name in left if left[name] != right[name]}
 
 
 def k_range(*overrides: str) -> tuple[float, float, float]:
@@ -42,7 +55,7 @@ def test_every_profile_sets_every_item():
 def test_current_is_mdopts_set_up():
     s = settings("controller=stanley")
     assert (s.simulator, s.speed_window, s.speed_window_unit, s.speed_edges) == ("current", 0.05, "lap", "wrap")
-    assert (s.penalty, s.controller_variant, s.raceline_construction) == ("progress", "mdopt", "offset")
+    assert (s.penalty, s.controller_variant, s.raceline.construction) == ("progress", "mdopt", "offset")
     assert type(controller_for(s, {"k": 2.0})) is Stanley
     assert k_range() == (0.5, 5.0, 3.0)
 
@@ -53,7 +66,7 @@ def test_paper2021_switches_every_item():
     assert (profile.integrator, profile.k, profile.v_kin) == ("euler", 2.0, 0.1)
     speed = speed_for(s, {"v_min": 1.0, "v_max": 9.0})
     assert (speed.window, speed.window_unit, speed.edges) == (0.05, "lap", "pad")
-    assert (s.penalty, s.controller_variant, s.raceline_construction) == ("flat", "paper", "paper")
+    assert (s.penalty, s.controller_variant, s.raceline.construction) == ("flat", "paper", "paper")
     assert type(controller_for(s, {"k": 7.0})) is PaperStanley
     assert k_range("system.profile=paper2021") == (5.0, 10.0, 7.5)
     lqr = settings("system.profile=paper2021", "controller=lqr")
@@ -76,18 +89,18 @@ def test_paper2021_tells_a_crash_the_flat_99999():
         ("system.speed_profile.edges=pad", "speed_edges", "pad"),
         ("system.penalty=flat", "penalty", "flat"),
         ("controller.variant=paper", "controller_variant", "paper"),
-        ("system.raceline.construction=paper", "raceline_construction", "paper"),
+        ("system.raceline.construction=paper", "raceline.construction", "paper"),
     ],
 )
 def test_each_item_switches_on_its_own(override, field, value):
     base = settings("controller=stanley")
     alone = settings("controller=stanley", override)
-    assert changed(base, alone) == {field} and getattr(alone, field) == value
+    assert changed(base, alone) == {field} and flat(alone)[field] == value
     # ... and back to mdopt's choice inside the paper's profile.
     paper = settings("system.profile=paper2021", "controller=stanley")
-    mdopt_value = getattr(base, field)
+    mdopt_value = flat(base)[field]
     back = settings("system.profile=paper2021", "controller=stanley", override.split("=")[0] + "=" + mdopt_value)
-    assert changed(paper, back) == {field} and getattr(back, field) == mdopt_value
+    assert changed(paper, back) == {field} and flat(back)[field] == mdopt_value
 
 
 def test_the_window_and_stanley_bounds_switch_on_their_own():

@@ -9,7 +9,11 @@ import numpy as np
 import pytest
 
 from mdopt.errors import ConfigError
-from mdopt_racecar.raceline import DEFAULT_CONTROL_POINTS, RaceLine, RaceLineLimits, _spline, control_indices
+from scipy.interpolate import splev, splprep
+
+from mdopt_racecar.raceline import DEFAULT_CONTROL_POINTS, RaceLine, RaceLineLimits, RaceLineSettings, construction_for
+from mdopt_racecar.raceline_offset import OffsetConstruction
+from mdopt_racecar.raceline_paper import PaperConstruction
 from mdopt_racecar.speed_profile import (
     CurvatureSpeed,
     FrictionSpeed,
@@ -20,7 +24,7 @@ from mdopt_racecar.speed_profile import (
     speed_profile,
     window_points,
 )
-from mdopt_racecar.track import Track
+from mdopt_racecar.track import Track, load_track_csv
 from mdopt_racecar.track_geometry import wrap_angle
 
 SPEED = CurvatureSpeed(v_min=2.0, v_max=7.0)
@@ -50,24 +54,36 @@ def deviation(line: RaceLine, track: Track) -> np.ndarray:
 
 # --- geometry -------------------------------------------------------------------------------
 
-def test_zero_offsets_reproduce_a_smooth_centerline(ellipse):
-    line = RaceLine.build(ellipse, np.zeros(DEFAULT_CONTROL_POINTS), speed=SPEED)
-    assert np.max(np.abs(deviation(line, ellipse))) < 1e-4
-    assert line.plength == pytest.approx(ellipse.clength, rel=1e-6)
+def exact(track: Track, count: int) -> OffsetConstruction:
+    return OffsetConstruction(track, count, smoothing=0.0)
+
+
+def test_zero_offsets_give_the_centerline_itself(ellipse):
+    line = RaceLine.build(ellipse, np.zeros(DEFAULT_CONTROL_POINTS), speed=SPEED, construction=exact(ellipse, 100))
+    assert np.max(np.abs(deviation(line, ellipse))) < 1e-6
+    assert line.plength == pytest.approx(ellipse.clength, rel=1e-5)  # the polyline's length
     assert line.is_valid
 
 
-def test_zero_offsets_on_a_shipped_track_stay_near_the_centerline(spielberg):
-    # 100 control points 3.4 m apart cannot follow a 1.8 m hairpin exactly, but stay well inside.
-    line = RaceLine.build(spielberg, np.zeros(100), speed=SPEED)
-    assert np.max(np.abs(deviation(line, spielberg))) < 0.35
-    assert line.validate(RaceLineLimits(margin=0.3)) == ""
+@pytest.mark.parametrize("name", ["spielberg", "silverstone", "monza"])
+def test_zero_offsets_give_the_lightly_smoothed_centerline_whatever_the_count(name):
+    # The paper's spline through 100 control points cut these hairpins by 0.27-0.68 m; the
+    # offset construction follows the centerline, smoothed by 0.5 m, whatever the count.
+    track = Track.named(name)
+    lines = [RaceLine.build(track, np.zeros(n), speed=SPEED) for n in (20, 100, 137)]
+    for line in lines:
+        assert np.max(np.abs(deviation(line, track))) < 0.08
+        assert line.validate(RaceLineLimits(margin=0.9)) == ""
+        # Smoothing a clean corner shrinks its radius a little (by about smoothing^2 / 2R).
+        assert np.max(np.abs(line.pkappa)) <= 1.05 * np.max(np.abs(track.ckappa))
+    assert np.max(np.abs(lines[0].px - lines[2].px)) < 1e-9
 
 
 def test_offsets_shift_control_points_along_the_right_normal(ellipse):
     p = np.random.default_rng(1).uniform(-0.5, 0.5, 80)
-    line = RaceLine.build(ellipse, p, speed=SPEED)
-    idx = control_indices(ellipse, 80)
+    construction = exact(ellipse, 80)
+    line = RaceLine.build(ellipse, p, speed=SPEED, construction=construction)
+    idx = np.round(np.arange(80) * (ellipse.n_points / 80)).astype(int)
     half = 0.5 * (ellipse.w_right[idx] + ellipse.w_left[idx])  # 1.2 m here: the widths differ
     shift = p * half
     expected = np.column_stack((ellipse.cx[idx] + shift * ellipse.nx[idx], ellipse.cy[idx] + shift * ellipse.ny[idx]))
@@ -78,40 +94,76 @@ def test_offsets_shift_control_points_along_the_right_normal(ellipse):
     assert np.allclose(ellipse.project(*line.control_points.T)[2], p * half, atol=1e-4)
 
 
-def test_spline_passes_through_the_control_points(spielberg):
+@pytest.mark.parametrize("construction", ["offset", "paper"])
+def test_the_line_passes_through_its_control_points(spielberg, construction):
     p = np.random.default_rng(2).uniform(-0.5, 0.5, 100)
-    line = RaceLine.build(spielberg, p, speed=SPEED, spacing=0.01)
+    line = RaceLine.build(spielberg, p, speed=SPEED, construction=construction_for(construction, spielberg, 100))
     cp = line.control_points
     nearest = np.min(np.hypot(line.px[:, None] - cp[:, 0], line.py[:, None] - cp[:, 1]), axis=0)
-    assert nearest.max() < 0.0051 + 1e-4  # within half a (fine) spacing of a sample
-    curve, period = _spline(line.control_points)  # and exactly through them at the knots
-    chord = np.hypot(*np.diff(np.vstack((line.control_points, line.control_points[:1])), axis=0).T)
-    knots = np.concatenate(([0.0], np.cumsum(chord)[:-1]))
-    assert np.max(np.abs(curve(knots, 0) - line.control_points)) < 1e-9
-    assert period == pytest.approx(chord.sum())
-    assert line.ps[0] == 0.0 and np.hypot(line.px[0] - cp[0, 0], line.py[0] - cp[0, 1]) < 1e-9
+    # Within half a sample: 0.05 m for the offset line, half of ~0.34 m for the paper's 1000
+    # samples; the paper's last control point is splprep(per=True)'s repeat of the first.
+    through = nearest if construction == "offset" else nearest[:-1]
+    assert through.max() < (0.0501 if construction == "offset" else 0.25)
+    assert np.hypot(line.px[0] - cp[0, 0], line.py[0] - cp[0, 1]) < 1e-9 and line.ps[0] == 0.0
 
 
-def test_uniform_spacing_and_heading_from_the_spline(spielberg):
+def test_the_papers_spline_interpolates_the_files_own_points_moved_along_the_chord_normal(tmp_path):
+    # A centerline file with 1234 irregularly spaced points, as maps give them.
+    rng = np.random.default_rng(3)
+    th = np.sort(rng.uniform(0, 2 * np.pi, 1234))
+    x, y = 30 * np.cos(th), 18 * np.sin(th)
+    csv = tmp_path / "oval.csv"
+    csv.write_text("# x_m, y_m, w_tr_right_m, w_tr_left_m\n" + "".join(f"{a!r}, {b!r}, 1.1, 1.1\n" for a, b in zip(x.tolist(), y.tolist())))
+    track = load_track_csv(csv)
+    paper = PaperConstruction(track, 100)
+    idx = np.linspace(0, 1233, 100, dtype=int)  # es/utils.py: subsample
+    assert np.array_equal(paper.indices, idx)
+    chord = np.roll(np.column_stack((x[idx], y[idx])), -1, axis=0) - np.column_stack((x[idx], y[idx]))
+    normal = np.column_stack((chord[:, 1], -chord[:, 0])) / np.hypot(*chord.T)[:, None]
+    p = rng.uniform(-0.5, 0.5, 100)
+    cp = np.column_stack((x[idx], y[idx])) + (1.1 * p)[:, None] * normal
+    line = RaceLine.build(track, p, speed=SPEED, construction=paper)
+    assert np.max(np.abs(line.control_points - cp)) < 1e-12
+    assert len(line.px) == 1000
+    # The spline at its own knots is the control points (all but the last, splprep's repeat).
+    tck, u = splprep([cp[:, 0], cp[:, 1]], k=5, s=0, per=True, quiet=1)
+    assert np.max(np.abs(np.column_stack(splev(u[:-1], tck)) - cp[:-1])) < 1e-9
+    assert np.allclose(np.column_stack((line.px, line.py)), np.column_stack(splev(np.arange(1000) / 1000, tck)))
+
+
+def test_uniform_spacing_and_heading_from_the_offsets(spielberg):
     line = RaceLine.build(spielberg, np.random.default_rng(4).uniform(-0.5, 0.5, 100), speed=SPEED)
     chords = np.hypot(np.diff(np.append(line.px, line.px[0])), np.diff(np.append(line.py, line.py[0])))
     assert np.max(np.abs(chords - line.spacing)) < 1e-3 and line.spacing == pytest.approx(0.1, abs=0.005)
-    assert np.allclose(np.diff(line.ps), line.spacing) and line.ps[-1] < line.plength
+    assert np.allclose(np.diff(line.ps), line.spacing, atol=1e-3) and line.ps[-1] < line.plength
     chord_heading = np.arctan2(np.diff(np.append(line.py, line.py[0])), np.diff(np.append(line.px, line.px[0])))
-    assert np.max(np.abs(wrap_angle(chord_heading - line.ppsi - 0.5 * line.pkappa * line.spacing))) < 1e-3
+    assert np.max(np.abs(wrap_angle(chord_heading - line.ppsi - 0.5 * line.pkappa * line.spacing))) < 2e-3
     turn = np.sum(wrap_angle(np.diff(np.append(line.ppsi, line.ppsi[0]))))
     assert turn == pytest.approx(-2 * np.pi, abs=1e-6)  # clockwise like its track
+    # Curvature is the heading's rate of change along the line.
+    rate = wrap_angle(np.diff(np.append(line.ppsi, line.ppsi[0]))) / chords
+    assert np.max(np.abs(rate - 0.5 * (line.pkappa + np.roll(line.pkappa, -1)))) < 0.02
 
 
 def test_circle_race_line_curvature():
     track = ring(8.0)
-    line = RaceLine.build(track, np.zeros(60), speed=SPEED)
-    # Chord-length parameters of unevenly spaced control points leave a ~1e-4 ripple.
-    assert np.allclose(line.pkappa, 1 / 8.0, rtol=5e-4)
+    line = RaceLine.build(track, np.zeros(60), speed=SPEED, construction=exact(track, 60))
+    assert np.allclose(line.pkappa, 1 / 8.0, rtol=1e-6)
     # A counterclockwise ring's right normal points outwards: +0.4 of the 1.1 m half-width widens it.
-    wide = RaceLine.build(track, np.full(60, 0.4), speed=SPEED)
-    assert np.allclose(wide.pkappa, 1 / (8.0 + 0.44), rtol=5e-4)
-    assert wide.plength == pytest.approx(2 * np.pi * 8.44, rel=1e-6)
+    wide = RaceLine.build(track, np.full(60, 0.4), speed=SPEED, construction=exact(track, 60))
+    assert np.allclose(wide.pkappa, 1 / (8.0 + 0.44), rtol=1e-5)
+    assert wide.plength == pytest.approx(2 * np.pi * 8.44, rel=1e-5)
+
+
+def test_auto_control_points_by_arc_length(spielberg):
+    settings = RaceLineSettings(control_points="auto", max_spacing=3.5)
+    assert settings.count(spielberg) == math.ceil(343.0 / 3.5) == 98
+    assert RaceLineSettings(control_points="auto", max_spacing=2.0).count(spielberg) == 172
+    assert settings.construction_on(spielberg).count == 98
+    with pytest.raises(ConfigError, match="system.control_points must be an integer >= 6 or auto, got 'many'"):
+        RaceLineSettings(control_points="many")
+    with pytest.raises(ConfigError, match="unknown system.raceline.construction 'spline'; choose one of: offset, paper"):
+        RaceLineSettings(construction="spline")
 
 
 def test_arrays_read_only_and_shaped(spielberg):
@@ -125,7 +177,7 @@ def test_arrays_read_only_and_shaped(spielberg):
 # --- validity -------------------------------------------------------------------------------
 
 def test_lines_off_the_track_are_invalid_with_a_reason(spielberg):
-    wide = RaceLine.build(spielberg, np.full(100, 1.2), speed=SPEED)  # 1.32 m to the right
+    wide = RaceLine.build(spielberg, np.full(100, 1.1), speed=SPEED)  # 1.21 m to the right
     reason = wide.validate()
     assert reason.startswith("race line leaves the track on the right at s=") and "limit 1.10 m" in reason
     assert not wide.is_valid
@@ -157,23 +209,28 @@ def test_a_line_that_loops_back_is_invalid(ellipse):
 
 
 def test_bad_offsets_raise(spielberg):
-    with pytest.raises(ConfigError, match="1-D array of 6 to"):
-        RaceLine.build(spielberg, np.zeros((10, 2)), speed=SPEED)
-    with pytest.raises(ConfigError, match="1-D array of 6 to"):
-        RaceLine.build(spielberg, np.zeros(3), speed=SPEED)
+    construction = construction_for("offset", spielberg, 100)
+    with pytest.raises(ConfigError, match="1-D array of 100 values, got shape"):
+        RaceLine.build(spielberg, np.zeros((10, 2)), speed=SPEED, construction=construction)
+    with pytest.raises(ConfigError, match="1-D array of 100 values, got shape"):
+        RaceLine.build(spielberg, np.zeros(99), speed=SPEED, construction=construction)
+    with pytest.raises(ConfigError, match="an integer from 3 to"):
+        RaceLine.build(spielberg, np.zeros(2), speed=SPEED)
     with pytest.raises(ConfigError, match="finite"):
-        RaceLine.build(spielberg, np.full(100, np.nan), speed=SPEED)
+        RaceLine.build(spielberg, np.full(100, np.nan), speed=SPEED, construction=construction)
 
 
-def test_build_is_fast(spielberg):
+@pytest.mark.parametrize("kind", ["offset", "paper"])
+def test_build_is_fast(spielberg, kind):
     p = np.random.default_rng(5).uniform(-0.5, 0.5, 100)
-    RaceLine.build(spielberg, p, speed=SPEED).validate()  # compile
+    construction = construction_for(kind, spielberg, 100)
+    RaceLine.build(spielberg, p, speed=SPEED, construction=construction).validate()  # compile
     best = math.inf
     for _ in range(20):
         start = time.perf_counter()
-        RaceLine.build(spielberg, p, speed=SPEED).validate()
+        RaceLine.build(spielberg, p, speed=SPEED, construction=construction).validate()
         best = min(best, time.perf_counter() - start)
-    assert best < 0.015  # about 1.3 ms on a loaded two-core machine
+    assert best < 0.01  # about 0.6 ms (offset) and 0.8 ms (paper) on a loaded two-core machine
 
 
 # --- speed profiles -------------------------------------------------------------------------

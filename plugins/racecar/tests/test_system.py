@@ -6,25 +6,14 @@ import math
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_module
-from omegaconf import OmegaConf
-
 from mdopt import Candidate, SpaceError
-from mdopt.cli import register_search_path
 from mdopt.testing import check_system
 from mdopt_racecar.plugin import RACECAR
 from mdopt_racecar.system import RacecarEvaluator, RacecarSettings, setup
+from racecar_support import compose_config
 
 TRACKS = ("spielberg", "silverstone", "monza")
 CONTROLLERS = ("pure_pursuit", "stanley", "lqr")
-
-
-def compose_config(*overrides: str) -> dict:
-    """The run config exactly as `mdopt system=racecar ...` composes it."""
-    register_search_path()
-    with initialize_config_module(config_module="mdopt.conf", version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["system=racecar", *overrides])
-    return OmegaConf.to_container(cfg, resolve=True)
 
 
 def _candidate(config: dict, **values: object) -> Candidate:
@@ -67,8 +56,8 @@ def test_a_crash_gets_a_progress_shaped_penalty_above_every_feasible_time():
 
 
 def test_an_invalid_race_line_is_infeasible_not_an_error():
-    config = compose_config()
-    offsets = np.where(np.arange(100) % 2 == 0, 0.5, -0.5)  # zig-zag: curvature far beyond the car
+    config = compose_config("system.control_points=300")
+    offsets = np.where(np.arange(300) % 2 == 0, 0.5, -0.5)  # +-0.55 m every 1.1 m: curvature beyond the car
     outcome = RacecarEvaluator(RacecarSettings.from_config(config)).evaluate(_candidate(config, offsets=offsets))
     assert not outcome.feasible and outcome.reason.startswith("invalid race line:")
     assert outcome.penalty == 480.0 and math.isnan(outcome.metrics["lap_1"])

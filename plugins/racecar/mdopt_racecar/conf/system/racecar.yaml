@@ -13,7 +13,12 @@ simulator: null          # gym generation: current (RK4, k=10) or paper2021 (Eul
 steer_delay: null        # steps the steering command is delayed; null: the gym's 2
 laps: 2
 time_limit: 240.0        # seconds; a candidate still driving then has timed out
-control_points: 100      # race-line control points (the paper's code: 100 on Spielberg, 110 on Monza)
+control_points: 100      # race-line control points (the paper's code: 100 on Spielberg, 110 on Monza), or auto
+raceline:
+  construction: null     # offset (centerline moved by a smooth offset function) or paper (TunerCar's spline); null: the profile's
+  smoothing: 0.5         # m, Gaussian smoothing of the centerline the offset construction moves; 0: none
+  max_spacing: 3.5       # m, largest control-point spacing with control_points=auto
+  init: null             # a race line file (TUM raceline or x,y CSV) the initial offsets follow; null: the centerline
 speed_profile:
   kind: curvature        # curvature (the paper's map from v_min/v_max) or friction (v_max with acceleration limits)
   window: null           # moving average of the map (curvature); null: the profile's, 0.05 of the lap
@@ -24,12 +29,12 @@ speed_profile:
   a_brake: 8.0           # m/s^2 (friction)
 penalty: null            # progress: worse the less of the laps was covered; flat: the run's flat penalty; null: the profile's
 line_margin: 0.0         # metres the race line must keep from the track edges to be valid
-raceline:
-  construction: null     # offset (centerline plus smooth offsets) or paper (the paper's spline); null: the profile's
 
 params:
   mass:     {subspace: physical, lower: "${bounds.mass.0}",  upper: "${bounds.mass.1}",  init: 3.74}
   lf:       {subspace: physical, lower: "${bounds.lf.0}",    upper: "${bounds.lf.1}",    init: 0.15875}
   offsets:  {subspace: decision, size: "${system.control_points}", lower: -0.5, upper: 0.5, init: 0.0}
   v_min:    {subspace: decision, lower: "${bounds.v_min.0}", upper: "${bounds.v_min.1}", init: 1.0}
-  v_max:    {subspace: decision, lower: "${bounds.v_max.0}", upper: "${bounds.v_max.1}", init: 10.0}
+  # The first candidate starts at the slowest v_max: it finishes its laps on every track,
+  # hairpins of a metre's radius included (tests/test_raceline_robust.py); faster ones crash there.
+  v_max:    {subspace: decision, lower: "${bounds.v_max.0}", upper: "${bounds.v_max.1}", init: "${bounds.v_max.0}"}
