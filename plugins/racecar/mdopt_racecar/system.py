@@ -257,10 +257,11 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
 
 
 def _offsets_entry(entry: dict[str, Any], settings: RacecarSettings, construction: Construction) -> dict[str, Any]:
-    """The offsets' search-space entry sized by the control points, started on the init line if any."""
+    """The offsets' search-space entry sized by the control points, started on the init line if any:
+    ``system.raceline.init``, else the catalogue's race line that ``track.raceline`` fetched."""
     count = construction.count
     entry["size"] = count
-    path = settings.raceline.init
+    path = settings.raceline.init or settings.track.raceline
     if path:
         init, warning = initial_offsets(construction, path, scale=settings.track.scale,
                                         lower=entry.get("lower", -np.inf), upper=entry.get("upper", np.inf))

@@ -162,3 +162,19 @@ def test_paper2021_builds_the_papers_spline_through_the_files_own_points_unless_
                                                         "system.raceline.construction=offset"))
     assert chosen.raceline.construction == "offset"
     assert RacecarSettings.from_config(compose_config()).raceline.construction == "offset"
+
+
+def test_a_catalogue_race_line_from_track_raceline_is_the_init_when_none_is_given(tmp_path):
+    from dataclasses import replace
+
+    from mdopt_racecar.system import _offsets_entry
+
+    track = Track.named("spielberg")
+    path = write_tum(tmp_path / "Spielberg_raceline.csv", known_line(track))
+    settings = RacecarSettings.from_config(compose_config())
+    fetched = replace(settings, track=replace(settings.track, raceline=str(path)))  # as track.raceline resolves it
+    construction = construction_for("offset", track, 100)
+    entry = _offsets_entry({"lower": -0.5, "upper": 0.5, "init": 0.0}, fetched, construction)
+    x, y = read_raceline(path)
+    assert np.allclose(entry["init"], np.clip(offsets_along(construction, x, y), -0.5, 0.5))
+    assert _offsets_entry({"init": 0.0}, settings, construction)["init"] == 0.0  # neither: the centerline
