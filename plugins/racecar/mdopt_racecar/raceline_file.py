@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .raceline import Construction
 from .track_csv import is_number, read_text

@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 from scipy.ndimage import gaussian_filter1d
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .track import DEFAULT_SPACING, Track
 from .track_geometry import Sampled, point_count

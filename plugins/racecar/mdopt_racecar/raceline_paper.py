@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import splev, splprep
 
-from mdopt.errors import ConfigError
+from mdopt import ConfigError
 
 from .track import Track
 from .track_geometry import Sampled, wrap_angle
