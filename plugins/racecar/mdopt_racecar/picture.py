@@ -158,6 +158,9 @@ def race_figure(line: RaceLine, result: RolloutResult, title: str) -> Any:
     right, left = track.boundaries()
     corners = slowest_corners(line, result)
     (x0, x1), (y0, y1) = _extent(np.vstack([right, left]))
+    for corner in corners:  # the zoom squares stay whole on the map
+        x0, x1 = min(x0, corner.x - corner.half_size), max(x1, corner.x + corner.half_size)
+        y0, y1 = min(y0, corner.y - corner.half_size), max(y1, corner.y + corner.half_size)
     map_width, map_height = _map_size((y1 - y0) / (x1 - x0))
     zoom_height = map_width / 3 if corners else 0.0
     figure = plt.figure(figsize=(map_width + 1.6, map_height + zoom_height + 0.9), dpi=110, layout="constrained")

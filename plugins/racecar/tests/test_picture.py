@@ -71,7 +71,10 @@ def test_the_zooms_show_the_slowest_corners_of_the_last_lap(replayed):
         assert zoom.get_title().startswith(f"{corner.label}: slowest {corner.speed:.1f} m/s")
     marked = {p.get_gid() for p in figure.axes[0].patches}
     assert {"zoom-A", "zoom-B", "zoom-C"} <= marked
-
+    (x0, x1), (y0, y1) = figure.axes[0].get_xlim(), figure.axes[0].get_ylim()
+    for corner in corners:  # each square whole on the map, none cut by its edge
+        h = corner.half_size
+        assert x0 <= corner.x - h and corner.x + h <= x1 and y0 <= corner.y - h and corner.y + h <= y1
 
 
 def test_a_run_that_did_not_finish_is_zoomed_where_it_ended():
