@@ -35,6 +35,22 @@ def test_the_papers_six_improve_on_a_quadratic(name):
 
 def test_popsize_reaches_the_optimisers_that_have_one():
     assert _build("CMA", popsize=12).native._popsize == 12
+
+
+
+def test_cma_keeps_a_population_below_the_batch_as_the_papers_code_did(capfd):
+    # Nevergrad would raise it to num_workers; the paper's es/head.py overwrote it afterwards
+    small = _build("CMA", popsize=3, num_workers=8)
+    assert "optimizer.popsize=3 is below num_workers=8" in capfd.readouterr().err
+    for generation in range(1, 3):
+        proposals = [small.ask() for _ in range(8)]
+        assert small.native._popsize == 3 and small.native.es.popsize == 3
+        for proposal in proposals:
+            small.tell(proposal, sum(proposal.params[f"x{i}"] ** 2 for i in range(4)))
+        assert small.native.es.countiter == generation  # one update per batch, from its first 3
+    assert small.told == 16
+    _build("CMA", popsize=8, num_workers=8)
+    assert capfd.readouterr().err == ""
     assert _build("TwoPointsDE", popsize="large").native.llambda == 30  # 7.5 x dimension 4
     assert _build("NoisyDE", popsize=30).native.llambda == 30
     assert _build("PSO", popsize=16).native.llambda == 16

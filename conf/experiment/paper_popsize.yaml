@@ -7,11 +7,10 @@
 # default_spielberg_highestpop.yaml: 96); its PSO files used 10, 20, 80 and 160 (pso_lowest.yaml ...
 # pso_highest.yaml) and its DE files the words standard and large (2pointsde_large.yaml); here every
 # optimiser gets the same five integers, so the populations compare directly.
-# KNOWN DEFECT (2026-12-15): Nevergrad raises CMA's population to at least num_workers, so at
-# num_workers=24 popsize 6, 12 and 24 give identical histories; this sweep needs num_workers no
-# larger than the population before its figures mean anything (see the issue's closing note).
-# The paper's code built its optimiser without num_workers (Nevergrad's default, 1) and asked it
-# for one candidate per core (hzheng40/tunercar, es/head.py), so its populations were not raised.
+# The paper's code built CMA for all its cores and then overwrote its population
+# (hzheng40/tunercar, es/head.py at 4e7ad7b): 6 and 12 stay 6 and 12 at 24 candidates a batch,
+# and the strategy learns from the first popsize results of each batch (the cma package takes one
+# tell per ask). mdopt does the same (mdopt/optimizers/nevergrad_cma.py, set_population).
 defaults:
   - override /system: racecar
 

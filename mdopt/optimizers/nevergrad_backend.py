@@ -3,7 +3,9 @@
 ``popsize`` reaches the optimisers that have a population: CMA (an integer; with it, the
 plain ``ParametrizedCMA`` replaces Nevergrad's meta-CMA, which picks a variant itself), the
 differential-evolution family (``standard``, ``dimension``, ``large`` or an integer) and PSO
-(an integer). ``options`` sets any other constructor argument of a configured optimiser.
+(an integer). CMA gets exactly the population asked for, even one smaller than the batch:
+Nevergrad would raise it to ``num_workers``, the paper's code did not (see
+:func:`~.nevergrad_cma.set_population`). ``options`` sets any other constructor argument of a configured optimiser.
 """
 
 from __future__ import annotations
@@ -123,6 +125,10 @@ class NevergradOptimizer(Optimizer):
         family = _configured(spec)
         self.name = spec.name
         self._optimizer = family(parametrization=parametrization(space, seed), budget=budget, num_workers=num_workers)
+        if isinstance(spec.popsize, int):
+            from .nevergrad_cma import set_population
+
+            set_population(self._optimizer, spec.popsize, num_workers)
         self._sped_up = False
         self.takes_violations = goals is not None and bool(goals.constraints)
         self._multi = goals is not None and goals.multi

@@ -9,6 +9,7 @@ restart one, so every number it produces is the same. Instances are switched to 
 place (``__class__``), which keeps all their state; the class lives at module level, so
 checkpoints pickle it.
 
+:func:`set_population` gives a CMA the population its config asked for, and
 :func:`restore_verbosity` gives a process that unpickled a checkpoint the cma package's
 global setting that the strategy's constructor set in the process that made it.
 """
@@ -40,6 +41,28 @@ def speed_up(optimizer: Any) -> None:
     for current in optimizer_tree(optimizer):
         if type(current) is _CMA:
             current.__class__ = CachedCMA
+
+
+def set_population(optimizer: Any, popsize: int, num_workers: int) -> None:
+    """Give a plain Nevergrad CMA exactly ``popsize`` candidates per generation of its strategy.
+
+    Nevergrad's CMA raises its population to at least ``num_workers``; the paper's code built
+    CMA for all its cores and then overwrote ``_popsize`` with the configured one
+    (hzheng40/tunercar, ``es/head.py`` at 4e7ad7b, with ``es/configs/default_spielberg_lowestpop.yaml``).
+    With a population below the batch, the cma package takes one tell per ask, so of each batch
+    only the first ``popsize`` results update the strategy and Nevergrad drops the rest (its
+    ``_CMA`` catches the refusal): that is what the paper's population study ran, and a note on
+    stderr says so. Set before the strategy exists (it is made on the first ask). Other
+    optimisers are left alone.
+    """
+    if type(optimizer) not in (_CMA, CachedCMA) or optimizer._es is not None:
+        return
+    optimizer._popsize = popsize
+    if popsize < num_workers:
+        import sys
+
+        print(f"mdopt: note: optimizer.popsize={popsize} is below num_workers={num_workers}: as in the paper's "
+              f"code, CMA's strategy learns from the first {popsize} of each batch of {num_workers}", file=sys.stderr)
 
 
 def restore_verbosity(optimizer: Any) -> None:
