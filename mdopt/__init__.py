@@ -21,6 +21,7 @@ from .errors import (
     UnknownNameError,
 )
 from .cli import compose_config
+from .conditional import Conditional
 from .executors.base import Executor
 from .executors.inflight import PooledExecutor
 from .hookspecs import hookimpl
@@ -41,6 +42,7 @@ __all__ = [
     "Candidate",
     "Choice",
     "Command",
+    "Conditional",
     "ConfigError",
     "Constraint",
     "EvaluationError",

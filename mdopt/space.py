@@ -15,15 +15,19 @@ from typing import Any
 
 import numpy as np
 
+from .conditional import Conditional, entry_from_table
 from .errors import SpaceError
-from .parameters import Float, FloatVector, Parameter, Subspace, parameter_from_table
+from .parameters import Float, FloatVector, Parameter, Subspace
 
 
 @dataclass(frozen=True)
 class Params:
     """One decoded candidate: a value for every parameter, free or frozen.
 
-    Read values by name (``params["mass"]``) or a whole subspace (``params.physical``).
+    Read values by name (``params["mass"]``) or a whole subspace (``params.physical``). A
+    conditional parameter contributes its option and only that option's sub-parameters
+    (``params["controller_type"]``, ``params["controller_type.lqr.q1"]``); :meth:`branch`
+    gives them by their own names.
     """
 
     values: dict[str, Any]
@@ -37,6 +41,11 @@ class Params:
 
     def __contains__(self, name: object) -> bool:
         return name in self.values
+
+    def branch(self, name: str) -> Mapping[str, Any]:
+        """The chosen option's sub-parameters of the conditional ``name``, by their own names (``q1``)."""
+        prefix = f"{name}.{self.values[name]}."
+        return MappingProxyType({k[len(prefix):]: v for k, v in self.values.items() if k.startswith(prefix)})
 
     def subspace(self, subspace: Subspace | str) -> Mapping[str, Any]:
         wanted = Subspace(subspace)
@@ -58,9 +67,10 @@ class Params:
 class SearchSpace:
     """An ordered collection of uniquely named parameters, some of which may be frozen."""
 
-    def __init__(self, parameters: Iterable[Parameter], frozen: Iterable[str] = ()) -> None:
-        self._parameters: tuple[Parameter, ...] = tuple(parameters)
+    def __init__(self, parameters: Iterable[Parameter | Conditional], frozen: Iterable[str] = ()) -> None:
+        self._parameters: tuple[Parameter | Conditional, ...] = tuple(parameters)
         names = [p.name for p in self._parameters]
+        names += [sub.name for p in self._parameters if isinstance(p, Conditional) for sub in p.subs]
         if not names:
             raise SpaceError("the search space has no parameters")
         repeated = sorted({n for n in names if names.count(n) > 1})
@@ -71,7 +81,9 @@ class SearchSpace:
         unknown = self._frozen - set(self._by_name)
         if unknown:
             raise SpaceError(f"cannot freeze unknown parameter(s): {', '.join(sorted(unknown))}")
-        self._subspaces = {p.name: p.subspace for p in self._parameters}
+        self._subspaces = {p.name: p.subspace for p in self._parameters} | {
+            sub.name: p.subspace for p in self._parameters if isinstance(p, Conditional) for sub in p.subs
+        }
         # The space never changes, and decoding reads these for every candidate.
         self._free = tuple(p for p in self._parameters if p.name not in self._frozen)
         self._dimension = sum(p.width for p in self._free)
@@ -86,12 +98,12 @@ class SearchSpace:
         """Build from a config table ``{name: {subspace, lower, upper, init, ...}}``, in its order."""
         if not isinstance(table, Mapping):
             raise SpaceError(f"expected a table of parameters, got {table!r}")
-        return cls(parameter_from_table(str(name), entry) for name, entry in table.items())
+        return cls(entry_from_table(str(name), entry) for name, entry in table.items())
 
     # -- inspection -----------------------------------------------------------------------
 
     @property
-    def parameters(self) -> tuple[Parameter, ...]:
+    def parameters(self) -> tuple[Parameter | Conditional, ...]:
         return self._parameters
 
     @property
@@ -99,7 +111,7 @@ class SearchSpace:
         return tuple(self._by_name)
 
     @property
-    def free(self) -> tuple[Parameter, ...]:
+    def free(self) -> tuple[Parameter | Conditional, ...]:
         return self._free
 
     @property
@@ -111,7 +123,7 @@ class SearchSpace:
         """Number of free scalar coordinates (a vector of size n counts n)."""
         return self._dimension
 
-    def __getitem__(self, name: str) -> Parameter:
+    def __getitem__(self, name: str) -> Parameter | Conditional:
         try:
             return self._by_name[name]
         except KeyError:
@@ -121,7 +133,7 @@ class SearchSpace:
         return len(self._parameters)
 
     def columns(self) -> list[str]:
-        """Flat column names for every parameter, vectors expanded as ``name[i]``."""
+        """Flat column names for every parameter, vectors expanded as ``name[i]``, a conditional's option then its sub-parameters."""
         return [column for p in self._parameters for column in p.columns()]
 
     def describe(self) -> dict[str, Any]:
@@ -158,10 +170,12 @@ class SearchSpace:
         position = 0
         for p in self._parameters:
             if p.name in self._frozen:
-                values[p.name] = p.initial
+                values.update(p.initial_values() if isinstance(p, Conditional) else {p.name: p.initial})
                 continue
             end = position + p.width
-            if p.name in linear.vectors:
+            if isinstance(p, Conditional):
+                values.update(p.decode(vector[position:end]))
+            elif p.name in linear.vectors:
                 array = scaled[position:end]
                 array.flags.writeable = False
                 values[p.name] = array
@@ -174,11 +188,27 @@ class SearchSpace:
 
     def initial(self) -> Params:
         """Every parameter at its initial value."""
-        return Params({p.name: p.initial for p in self._parameters}, self._subspaces)
+        values: dict[str, Any] = {}
+        for p in self._parameters:
+            values.update(p.initial_values() if isinstance(p, Conditional) else {p.name: p.initial})
+        return Params(values, self._subspaces)
+
+    def params(self, values: Mapping[str, Any]) -> Params:
+        """Params from plain values by name (a best.yaml's, flattened), each conditional's inactive ones dropped."""
+        missing = [name for name in self.names if name not in values]
+        if missing:
+            raise SpaceError(f"no value for parameter(s) {', '.join(missing)}")
+        chosen: dict[str, Any] = {}
+        for p in self._parameters:
+            chosen.update(p.active(values) if isinstance(p, Conditional) else {p.name: values[p.name]})
+        return Params(chosen, self._subspaces)
 
     def row(self, params: Params) -> list[Any]:
-        """Flat values in the order of :meth:`columns`."""
-        return [v for p in self._parameters for v in p.flatten(params[p.name])]
+        """Flat values in the order of :meth:`columns` (empty cells for a conditional's inactive sub-parameters)."""
+        return [
+            v for p in self._parameters
+            for v in (p.row(params.values) if isinstance(p, Conditional) else p.flatten(params[p.name]))
+        ]
 
     def unit(self, params: Params) -> np.ndarray:
         """The free coordinates mapped to the unit box, the normalised space for statistics."""
@@ -188,7 +218,9 @@ class SearchSpace:
         for p in self._free:
             end = position + p.width
             value = params[p.name]
-            if p.name in linear.vectors:
+            if isinstance(p, Conditional):
+                raw[position:end] = p.encode(params.values)
+            elif p.name in linear.vectors:
                 raw[position:end] = value
             elif p.name in linear.scalars:
                 raw[position] = value
@@ -201,7 +233,10 @@ class SearchSpace:
         """Plain values grouped by subspace, for YAML and summaries."""
         grouped: dict[str, dict[str, Any]] = {s.value: {} for s in Subspace}
         for p in self._parameters:
-            grouped[p.subspace.value][p.name] = p.plain(params[p.name])
+            if isinstance(p, Conditional):
+                grouped[p.subspace.value].update(p.plain(params.values))
+            else:
+                grouped[p.subspace.value][p.name] = p.plain(params[p.name])
         return {k: v for k, v in grouped.items() if v}
 
 
@@ -239,6 +274,9 @@ class _LinearMap:
 def _plain(value: Any) -> Any:
     if isinstance(value, Subspace):
         return value.value
+    if isinstance(value, Mapping):  # a conditional's branches
+        return {k: [{"kind": type(p).__name__, **{f: _plain(v) for f, v in vars(p).items() if not f.startswith("_")}}
+                    for p in subs] for k, subs in value.items()}
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
     if isinstance(value, np.ndarray):

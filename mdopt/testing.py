@@ -20,7 +20,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from .loop import candidate_seed
-from .optimizers.nevergrad_backend import parametrization as nevergrad_parametrization
+from .optimizers.nevergrad_space import parametrization as nevergrad_parametrization
+from .optimizers.nevergrad_space import unit_point
 from .space import Params, SearchSpace
 from .system import Candidate, Outcome, System, SystemSetup
 
@@ -45,7 +46,7 @@ def _same(a: Outcome, b: Outcome) -> bool:
 def sample_params(space: SearchSpace, count: int, seed: int) -> list[Params]:
     """``count`` points drawn uniformly from the space's free parameters, the same for the same seed."""
     sampler = nevergrad_parametrization(space, seed)
-    return [space.decode(sampler.sample().value) for _ in range(count)]
+    return [space.decode(unit_point(space, sampler.sample())) for _ in range(count)]
 
 
 def _candidates(setup: SystemSetup, count: int, seed: int) -> list[Candidate]:

@@ -20,19 +20,12 @@ from ..errors import ConfigError, OptimizerError
 from ..objectives import Goals
 from ..space import SearchSpace
 from .base import Optimizer, OptimizerSpec
+from .nevergrad_space import parametrization, unit_point
 from .nevergrad_tree import optimizer_tree
 
 _DE_POPSIZES = ("standard", "dimension", "large")
 PAPER_SIX = ("CMA", "TwoPointsDE", "NoisyDE", "PSO", "OnePlusOne", "RandomSearch")
-
-
-def parametrization(space: SearchSpace, seed: int) -> Any:
-    """A seeded Nevergrad ``Array`` over the unit box of the space's free parameters, at their initial values."""
-    import nevergrad as ng
-
-    array = ng.p.Array(init=space.unit(space.initial()), lower=0.0, upper=1.0)
-    array.random_state = np.random.RandomState(seed)
-    return array
+__all__ = ["NevergradOptimizer", "PAPER_SIX", "optimizer_names", "parametrization"]
 
 
 def optimizer_names() -> Iterable[str]:
@@ -175,7 +168,7 @@ class NevergradOptimizer(Optimizer):
 
             speed_up(self._optimizer)
             self._sped_up = True
-        return candidate, candidate.value
+        return candidate, unit_point(self.space, candidate)
 
     def _tell(self, token: Any, loss: float) -> None:
         try:

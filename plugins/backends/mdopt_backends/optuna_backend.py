@@ -2,7 +2,9 @@
 
 The core's space is translated parameter by parameter into Optuna's distributions (a
 float, on a log scale if ``log``; an integer; a categorical choice; a vector as one float
-per element, named ``name[i]``), so samplers such as TPE model the real values. A trial's
+per element, named ``name[i]``), so samplers such as TPE model the real values. A
+conditional parameter is asked define-by-run: its option as a categorical, then only that
+option's sub-parameters. A trial's
 values are mapped back to the unit box, which the core decodes. The study lives in memory
 and is pickled whole into checkpoints, with the sampler and its RNG.
 """
@@ -24,24 +26,42 @@ _LOCK = type(threading.Lock())
 
 
 def distributions(space: mdopt.SearchSpace) -> dict[str, Any]:
-    """One Optuna distribution per free scalar coordinate of ``space``, in the space's order."""
-    from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
-
+    """One Optuna distribution per free scalar coordinate of ``space`` outside its conditionals, in order."""
     table: dict[str, Any] = {}
     for p in space.free:
-        if isinstance(p, mdopt.Float):
-            table[p.name] = FloatDistribution(p.lower, p.upper, log=p.log)
-        elif isinstance(p, mdopt.Integer):
-            table[p.name] = IntDistribution(p.lower, p.upper)
-        elif isinstance(p, mdopt.Choice):
-            table[p.name] = CategoricalDistribution(p.choices)
-        elif isinstance(p, mdopt.FloatVector):
-            lower, upper = np.broadcast_to(p.lower, p.size), np.broadcast_to(p.upper, p.size)
-            for column, lo, hi in zip(p.columns(), lower, upper):
-                table[column] = FloatDistribution(float(lo), float(hi))
-        else:
-            raise mdopt.ConfigError(f"the Optuna backend cannot search parameter {p.name!r} of kind {type(p).__name__}")
+        if not isinstance(p, mdopt.Conditional):
+            table.update(_distributions_of(p))
     return table
+
+
+def _distributions_of(p: mdopt.Parameter) -> dict[str, Any]:
+    from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
+
+    if isinstance(p, mdopt.Float):
+        return {p.name: FloatDistribution(p.lower, p.upper, log=p.log)}
+    if isinstance(p, mdopt.Integer):
+        return {p.name: IntDistribution(p.lower, p.upper)}
+    if isinstance(p, mdopt.Choice):
+        return {p.name: CategoricalDistribution(p.choices)}
+    if isinstance(p, mdopt.FloatVector):
+        lower, upper = np.broadcast_to(p.lower, p.size), np.broadcast_to(p.upper, p.size)
+        return {column: FloatDistribution(float(lo), float(hi)) for column, lo, hi in zip(p.columns(), lower, upper)}
+    raise mdopt.ConfigError(f"the Optuna backend cannot search parameter {p.name!r} of kind {type(p).__name__}")
+
+
+def _suggest(trial: Any, column: str, distribution: Any) -> None:
+    from optuna.distributions import CategoricalDistribution, IntDistribution
+
+    if isinstance(distribution, CategoricalDistribution):
+        trial.suggest_categorical(column, distribution.choices)
+    elif isinstance(distribution, IntDistribution):
+        trial.suggest_int(column, distribution.low, distribution.high)
+    else:
+        trial.suggest_float(column, distribution.low, distribution.high, log=distribution.log)
+
+
+def _unit(p: mdopt.Parameter, values: dict[str, Any]) -> np.ndarray:
+    return p.unit(np.array([values[c] for c in p.columns()]) if isinstance(p, mdopt.FloatVector) else values[p.name])
 
 
 def _quiet() -> None:
@@ -105,14 +125,23 @@ class OptunaOptimizer(mdopt.Optimizer):
     def _ask(self) -> tuple[Any, Any]:
         try:
             trial = self._study.ask(self._distributions)
-        except Exception as error:  # a bug inside the library, named rather than dumped
+            unit = [self._conditional(trial, p) if isinstance(p, mdopt.Conditional) else _unit(p, trial.params)
+                    for p in self.space.free]
+        except Exception as error:
             raise mdopt.OptimizerError(f"Optuna's {self.name} failed in ask: {type(error).__name__}: {error}") from error
-        values = trial.params
-        unit = [
-            p.unit(np.array([values[c] for c in p.columns()]) if isinstance(p, mdopt.FloatVector) else values[p.name])
-            for p in self.space.free
-        ]
         return trial, np.concatenate(unit)
+
+    @staticmethod
+    def _conditional(trial: Any, p: mdopt.Conditional) -> np.ndarray:
+        # Define-by-run: the option first, then only the chosen option's sub-parameters, so the
+        # samplers see each sub-parameter only in the trials where it means something.
+        option = trial.suggest_categorical(p.name, p.choices)
+        subs = p.branches[option]
+        for sub in subs:
+            for column, distribution in _distributions_of(sub).items():
+                _suggest(trial, column, distribution)
+        sub_unit = [_unit(sub, trial.params) for sub in subs]
+        return p.join(option, np.concatenate(sub_unit) if sub_unit else np.zeros(0))
 
     def _tell(self, token: Any, loss: float) -> None:
         try:

@@ -43,6 +43,8 @@ from .vehicle import VehicleParams
 #: The car's wheelbase, lf + lr, which the paper's code holds fixed while lf moves.
 WHEELBASE = 0.3302
 SYSTEM_PARAMS = ("mass", "lf", "offsets", "v_min", "v_max")
+#: ``controller=any``: the controller is the conditional parameter CONTROLLER_TYPE, one option per controller.
+ANY, CONTROLLER_TYPE = "any", "controller_type"
 PENALTIES = ("progress", "flat")
 SPEED_PROFILES = ("curvature", "friction")
 SIMULATORS = tuple(SimProfile.PROFILES)
@@ -54,7 +56,7 @@ class RacecarSettings:
     """Everything about an evaluation that is not searched: picklable, sent to each worker."""
 
     track: TrackSource
-    controller: str  # a name in controllers.table.CONTROLLERS
+    controller: str  # a name in controllers.table.CONTROLLERS, or ANY: each candidate's controller_type
     controller_variant: str  # mdopt or paper (for a controller with variants)
     controller_options: tuple[tuple[str, float], ...]  # its fixed controller.* settings, e.g. Stanley's softening
     profile: str
@@ -78,14 +80,14 @@ class RacecarSettings:
     def from_config(cls, config: Mapping[str, Any]) -> "RacecarSettings":
         system, track, controller = config["system"], config.get("track") or {}, config.get("controller") or {}
         name = controller.get("name")
-        if name not in CONTROLLERS:
-            raise ConfigError(f"unknown controller {name!r}; choose one of: {', '.join(CONTROLLERS)}")
-        kind = CONTROLLERS[name]
+        if name not in CONTROLLERS and name != ANY:
+            raise ConfigError(f"unknown controller {name!r}; choose one of: {', '.join(CONTROLLERS)}, {ANY}")
+        kinds = list(CONTROLLERS.values()) if name == ANY else [CONTROLLERS[name]]
         speed = system.get("speed_profile") or {}
         check_length(system.get("time_limit", 240.0), system.get("laps", 2))  # before any worker builds a rollout
         profile = check_profile(system.get("profile", "current"))
         variant = controller.get("variant")
-        if variant is not None and not kind.has_variants:
+        if variant is not None and not any(kind.has_variants for kind in kinds):
             with_variants = [k.name for k in CONTROLLERS.values() if k.has_variants]
             raise ConfigError(f"controller.variant applies to {' and '.join(with_variants)}, not to {name}")
         unit = speed.get("window_unit")
@@ -97,7 +99,7 @@ class RacecarSettings:
             track=TrackSource.from_config(track),
             controller=name,
             controller_variant=resolve(profile, "controller.variant", variant, VARIANTS),
-            controller_options=kind.option_values(controller),
+            controller_options=tuple(dict(o for kind in kinds for o in kind.option_values(controller)).items()),
             profile=profile,
             simulator=resolve(profile, "simulator", system.get("simulator"), SIMULATORS),
             model=check_choice(system.get("model", DEFAULT_MODEL), tuple(MODELS), "system.model"),
@@ -166,10 +168,16 @@ def speed_for(settings: RacecarSettings, params: Any) -> SpeedParams:
     return settings.curvature_speed(float(params["v_min"]), float(params["v_max"]))
 
 
+def controller_name(settings: RacecarSettings, params: Any) -> str:
+    """The candidate's controller: the run's, or under ``controller=any`` the candidate's ``controller_type``."""
+    return str(params[CONTROLLER_TYPE]) if settings.controller == ANY else settings.controller
+
+
 def controller_for(settings: RacecarSettings, params: Any) -> ControllerConfig:
-    """The candidate's controller: the run's controller and variant with the candidate's parameters."""
-    kind = CONTROLLERS[settings.controller]
-    return kind.build(settings.controller_variant, params, settings.controller_options)
+    """The candidate's controller with its parameters, in the run's variant."""
+    name = controller_name(settings, params)
+    prefix = f"{CONTROLLER_TYPE}.{name}." if settings.controller == ANY else ""
+    return CONTROLLERS[name].build(settings.controller_variant, params, settings.controller_options, prefix)
 
 
 def metrics_of(result: RolloutResult) -> dict[str, float]:
@@ -240,11 +248,8 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
     table = dict(config["system"].get("params") or {})
     if "offsets" in table:
         table["offsets"] = _offsets_entry(dict(table["offsets"]), settings, construction)
-    expected_controller = CONTROLLERS[settings.controller].params
-    control = {name: param_bounds(settings.profile, name, entry) if isinstance(entry, Mapping) else entry
-               for name, entry in ((config.get("controller") or {}).get("params") or {}).items()}
+    control = _controller_table(settings, (config.get("controller") or {}).get("params") or {})
     _check_names(table, SYSTEM_PARAMS, "system.params")
-    _check_names(control, expected_controller, "controller.params")
     overlap = set(table) & set(control)
     if overlap:
         raise SpaceError(f"parameter(s) {', '.join(sorted(overlap))} appear in both system.params and controller.params")
@@ -263,7 +268,32 @@ def best_artifacts(settings: RacecarSettings, params: Any, out_dir: str | Path) 
     from .picture import write_replay
 
     line, result = RacecarEvaluator(settings).replay(params)
-    return write_replay(line, result, settings.controller, out_dir)
+    return write_replay(line, result, controller_name(settings, params), out_dir)
+
+
+def _controller_table(settings: RacecarSettings, table: Mapping[str, Any]) -> dict[str, Any]:
+    """``controller.params`` checked against the controller table, null bounds from the profile.
+
+    Under ``controller=any`` it is the one conditional ``controller_type``: one option per
+    controller, each with exactly that controller's parameters.
+    """
+    def bounded(entries: Mapping[str, Any], where: str, expected: tuple[str, ...]) -> dict[str, Any]:
+        _check_names(entries, expected, where)
+        return {name: param_bounds(settings.profile, name, entry) if isinstance(entry, Mapping) else entry
+                for name, entry in entries.items()}
+
+    if settings.controller != ANY:
+        return bounded(table, "controller.params", CONTROLLERS[settings.controller].params)
+    _check_names(table, (CONTROLLER_TYPE,), "controller.params")
+    entry = dict(table[CONTROLLER_TYPE])
+    choices = list(entry.get("choices") or [])
+    if sorted(map(str, choices)) != sorted(CONTROLLERS):
+        raise SpaceError(f"controller.params.{CONTROLLER_TYPE}.choices={choices}: expected each controller once: "
+                         f"{', '.join(CONTROLLERS)}")
+    for name, kind in CONTROLLERS.items():
+        if kind.params:
+            entry[name] = bounded(entry.get(name) or {}, f"controller.params.{CONTROLLER_TYPE}.{name}", kind.params)
+    return {CONTROLLER_TYPE: entry}
 
 
 def _offsets_entry(entry: dict[str, Any], settings: RacecarSettings, construction: Construction) -> dict[str, Any]:

@@ -8,7 +8,7 @@ from mdopt import Candidate, Outcome, Params
 
 from .controller import Autopilot
 from .flight import Ending, Flight, fly
-from .settings import UavSettings
+from .settings import POSITION_LOOP, UavSettings
 from .vehicle import Airframe
 
 METRICS: tuple[str, ...] = (
@@ -20,6 +20,21 @@ METRICS: tuple[str, ...] = (
     "path_length",  # m, distance flown
     "thrust_to_weight",  # the airframe's, at full power
 )
+
+
+def position_gains(params: Params) -> dict[str, float]:
+    """kp_pos and kd_pos: searched as such, or from the chosen structure of ``position_loop``.
+
+    ``pd`` searches both gains; ``damped`` one bandwidth w, with kp_pos = w^2 and kd_pos = 2 w:
+    the critically damped loop, which cannot overshoot a waypoint from rest.
+    """
+    if POSITION_LOOP not in params:
+        return {"kp_pos": float(params["kp_pos"]), "kd_pos": float(params["kd_pos"])}
+    gains = params.branch(POSITION_LOOP)
+    if params[POSITION_LOOP] == "damped":
+        bandwidth = float(gains["bandwidth"])
+        return {"kp_pos": bandwidth**2, "kd_pos": 2.0 * bandwidth}
+    return {"kp_pos": float(gains["kp"]), "kd_pos": float(gains["kd"])}
 
 
 class UavEvaluator:
@@ -58,8 +73,7 @@ class UavEvaluator:
         return Autopilot(
             cruise_speed=float(params["cruise_speed"]),
             acceptance_radius=float(params["acceptance_radius"]),
-            kp_pos=float(params["kp_pos"]),
-            kd_pos=float(params["kd_pos"]),
+            **position_gains(params),
             kp_att=float(params["kp_att"]),
             kd_att=float(params["kd_att"]),
             max_tilt_command=self.settings.max_tilt_command,

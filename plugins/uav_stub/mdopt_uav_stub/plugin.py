@@ -26,7 +26,10 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
         raise ConfigError(f"the run config has no 'system' section for {NAME}")
     if "params" not in section:
         raise ConfigError(f"system.params is missing: {NAME} needs its table of parameters")
-    space = SearchSpace.from_table(section["params"])
+    # uav_position's params are merged over system.params, and an entry set to null is left
+    # out: uav_position=choice replaces kp_pos and kd_pos by the conditional position_loop.
+    table = {**section["params"], **((config.get("uav_position") or {}).get("params") or {})}
+    space = SearchSpace.from_table({name: entry for name, entry in table.items() if entry is not None})
     check_space(space)
     settings = UavSettings.from_config(section)
     return SystemSetup(

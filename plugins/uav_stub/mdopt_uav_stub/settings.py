@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from mdopt import ConfigError, Float, Integer, SearchSpace, SpaceError
+from mdopt import Conditional, ConfigError, Float, Integer, SearchSpace, SpaceError
 
 from .course import Course
 from .flight import Limits
@@ -23,6 +23,10 @@ from .vehicle import Technology
 PARAMETER_NAMES: tuple[str, ...] = (
     "mass", "arm_length", "cruise_speed", "acceptance_radius", "kp_pos", "kd_pos", "kp_att", "kd_att",
 )
+#: The conditional that may replace kp_pos and kd_pos (``uav_position=choice``): the position
+#: loop's structure, each option with the gains it reads (controller.position_gains).
+POSITION_LOOP = "position_loop"
+POSITION_OPTIONS: dict[str, tuple[str, ...]] = {"pd": ("kp", "kd"), "damped": ("bandwidth",)}
 
 
 @dataclass(frozen=True)
@@ -67,8 +71,11 @@ class UavSettings:
 
 def check_space(space: SearchSpace) -> None:
     """Refuse a parameter table that is not exactly what the evaluator reads."""
-    missing = [name for name in PARAMETER_NAMES if name not in space.names]
-    unknown = [name for name in space.names if name not in PARAMETER_NAMES]
+    expected = PARAMETER_NAMES
+    if POSITION_LOOP in space.names:
+        expected = tuple(n for n in PARAMETER_NAMES if n not in ("kp_pos", "kd_pos")) + (POSITION_LOOP,)
+    missing = [name for name in expected if name not in space.names]
+    unknown = [name for name in space.names if name not in expected]
     if missing or unknown:
         problems = []
         if missing:
@@ -76,15 +83,25 @@ def check_space(space: SearchSpace) -> None:
         if unknown:
             problems.append(f"unknown {', '.join(unknown)}")
         raise SpaceError(
-            f"system.params for uav_stub: {'; '.join(problems)}; expected exactly: {', '.join(PARAMETER_NAMES)}"
+            f"system.params for uav_stub: {'; '.join(problems)}; expected exactly: {', '.join(expected)}"
         )
     for parameter in space.parameters:
+        if isinstance(parameter, Conditional):
+            _check_position_loop(parameter)
+    for parameter in (p for top in space.parameters for p in (top.subs if isinstance(top, Conditional) else [top])):
         if not isinstance(parameter, (Float, Integer)):
             kind = type(parameter).__name__
             raise SpaceError(f"parameter {parameter.name!r}: uav_stub needs a real scalar (lower/upper), not a {kind}")
         # All of them are sizes, speeds or gains: zero or less is meaningless (and kp_pos divides).
         if parameter.lower <= 0:
             raise SpaceError(f"parameter {parameter.name!r}: lower bound {parameter.lower:g} must be positive")
+
+
+def _check_position_loop(loop: Conditional) -> None:
+    options = {option: tuple(sub.name.rsplit(".", 1)[1] for sub in loop.branches[option]) for option in loop.choices}
+    if options != POSITION_OPTIONS:
+        wanted = "; ".join(f"{option}: {', '.join(gains)}" for option, gains in POSITION_OPTIONS.items())
+        raise SpaceError(f"system.params.{POSITION_LOOP} for uav_stub: expected the options and gains {wanted}")
 
 
 def _positive(section: Mapping[str, Any], key: str, default: float) -> float:

@@ -61,11 +61,12 @@ class ControllerKind:
         return tuple(values)
 
     def build(self, variant: str, params: Mapping[str, Any],
-              options: tuple[tuple[str, float], ...] = ()) -> ControllerConfig:
-        """The configuration of ``variant`` with the candidate's ``params`` and the run's ``options``."""
+              options: tuple[tuple[str, float], ...] = (), prefix: str = "") -> ControllerConfig:
+        """The configuration of ``variant`` with the candidate's ``params`` (named ``prefix + name``:
+        ``controller_type.lqr.`` under ``controller=any``) and the run's ``options``."""
         config = self.config_type(variant)
         accepted = {f.name for f in fields(config)}
-        values = {name: float(params[name]) for name in self.params}
+        values = {name: float(params[prefix + name]) for name in self.params}
         return config(**values, **{name: value for name, value in options if name in accepted})
 
 

@@ -1,6 +1,10 @@
 # uav_stub: a planar quadrotor flying a waypoint loop (see mdopt_uav_stub/__init__.py).
 # Objective: time to reach every waypoint in order [s], minimised.
 # Override anything from the command line, e.g. system.params.mass.upper=3 system.time_limit=40
+defaults:
+  - _self_
+  - /uav_position@_global_.uav_position: fixed   # fixed (kp_pos, kd_pos) or choice (the loop's structure searched too)
+
 name: uav_stub
 
 # The search space. The evaluator reads exactly these eight names; change bounds, initial
