@@ -19,6 +19,7 @@ import pickle
 from collections.abc import Mapping
 from typing import Any
 
+from .conditional import Conditional
 from .loop import candidate_seed
 from .optimizers.nevergrad_space import parametrization as nevergrad_parametrization
 from .optimizers.nevergrad_space import unit_point
@@ -49,8 +50,24 @@ def sample_params(space: SearchSpace, count: int, seed: int) -> list[Params]:
     return [space.decode(unit_point(space, sampler.sample())) for _ in range(count)]
 
 
+def every_option(space: SearchSpace) -> list[Params]:
+    """The initial values with each other option of each free conditional chosen, its sub-parameters at their initial values."""
+    initial = space.initial()
+    variants = []
+    for p in space.free:
+        if not isinstance(p, Conditional):
+            continue
+        rest = {k: v for k, v in initial.values.items() if k not in p.initial_values()}
+        for option in p.choices:
+            if option != p.initial:
+                chosen = {p.name: option, **{sub.name: sub.initial for sub in p.branches[option]}}
+                variants.append(Params(rest | chosen, initial.subspaces))
+    return variants
+
+
 def _candidates(setup: SystemSetup, count: int, seed: int) -> list[Candidate]:
-    params = [setup.space.initial(), *sample_params(setup.space, count - 1, seed)]
+    # The initial point, then every option of every conditional parameter once, then random points.
+    params = [setup.space.initial(), *every_option(setup.space), *sample_params(setup.space, count - 1, seed)]
     return [Candidate(index=i, generation=0, params=p, seed=candidate_seed(seed, i)) for i, p in enumerate(params)]
 
 
@@ -84,13 +101,18 @@ def check_system(system: System, config: Mapping[str, Any], evaluations: int = 8
     evaluator = factory()
     twin = factory()
     for candidate in _candidates(setup, evaluations, int(config.get("seed", 0))):
-        label = f"candidate {candidate.index}"
+        options = [f"{p.name}={candidate.params[p.name]}" for p in setup.space.parameters if isinstance(p, Conditional)]
+        label = f"candidate {candidate.index}" + (f" ({', '.join(options)})" if options else "")
         try:
             candidate = pickle.loads(pickle.dumps(candidate))
         except Exception as error:
             problems.append(f"{label}: cannot be pickled: {error}")
             continue
-        outcome = evaluator.evaluate(candidate)
+        try:
+            outcome = evaluator.evaluate(candidate)
+        except Exception as error:  # reading a sub-parameter of an option not chosen, say
+            problems.append(f"{label}: evaluate raised {type(error).__name__}: {error}")
+            continue
         if not isinstance(outcome, Outcome):
             problems.append(f"{label}: evaluate returned {type(outcome).__name__}, not an Outcome")
             continue

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..conditional import Conditional
 from ..registry import registry
 from ..space import SearchSpace
 from ..system import SystemSetup
@@ -76,6 +77,10 @@ def unit_points(run: Run, space: SearchSpace) -> np.ndarray:
     blocks = []
     for parameter in space.parameters:
         names = parameter.columns()
+        if isinstance(parameter, Conditional):  # row by row: which cells it reads depends on the option
+            rows = [_conditional_values(parameter, columns, i) for i in range(len(run.history))]
+            blocks.append(np.array([parameter.encode(r) for r in rows], dtype=float).reshape(len(rows), -1))
+            continue
         if len(names) > 1:  # a vector maps column-wise
             values = np.array([np.fromiter(map(float, columns[n]), float, len(columns[n])) for n in names])
             blocks.append(parameter.unit(values.T))
@@ -83,6 +88,16 @@ def unit_points(run: Run, space: SearchSpace) -> np.ndarray:
         cells = columns[names[0]]
         blocks.append(np.array([parameter.unit(_cell(parameter, c))[0] for c in cells], dtype=float)[:, None])
     return np.hstack(blocks) if blocks else np.empty((len(run.history), 0))
+
+
+def _conditional_values(parameter: Conditional, columns: Mapping[str, Any], row: int) -> dict[str, Any]:
+    """The option in row ``row`` and its sub-parameters' values (the other options' cells are empty)."""
+    option = _cell(parameter, columns[parameter.name][row])
+    values: dict[str, Any] = {parameter.name: option}
+    for sub in parameter.branches[option]:
+        cells = [columns[name][row] for name in sub.columns()]
+        values[sub.name] = np.array(cells, dtype=float) if len(cells) > 1 else _cell(sub, cells[0])
+    return values
 
 
 def _cell(parameter: Any, text: str) -> Any:

@@ -67,8 +67,7 @@ def _params(space: SearchSpace, by_subspace: Mapping[str, Mapping[str, Any]]) ->
     missing = [name for name in space.names if name not in values]
     if missing:
         raise ConfigError(f"{BEST} lacks parameter(s) {', '.join(missing)} of the run's space")
-    template = space.initial()
-    return Params({name: values[name] for name in space.names}, template.subspaces)
+    return space.params(values)
 
 
 def _override(config: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:

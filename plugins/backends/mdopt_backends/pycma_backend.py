@@ -6,6 +6,10 @@ cma's own bound handling (its ``bounds`` option). cma draws its samples from Num
 RNG unless given a ``randn``; it is given :class:`SeededNormal`, a generator of its own, so
 the strategy (pickled whole into checkpoints) carries its RNG and no other use of NumPy's
 global RNG changes a run.
+
+cma has no structure for a conditional parameter: it searches the conditional's coordinates in
+the box like any others (one for the option, in equal slices, and one for every sub-parameter
+of every option), and the core reads only the chosen option's (:mod:`mdopt.conditional`).
 """
 
 from __future__ import annotations

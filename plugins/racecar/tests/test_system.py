@@ -14,7 +14,7 @@ from mdopt.testing import check_system
 from mdopt_racecar.controllers.table import CONTROLLERS, VARIANTS
 from mdopt_racecar.models import MODELS
 from mdopt_racecar.plugin import RACECAR
-from mdopt_racecar.system import RacecarEvaluator, RacecarSettings, controller_for, setup
+from mdopt_racecar.system import ANY, RacecarEvaluator, RacecarSettings, controller_for, setup
 from racecar_support import compose_config
 
 TRACKS = ("spielberg", "silverstone", "monza")
@@ -22,7 +22,7 @@ TRACKS = ("spielberg", "silverstone", "monza")
 
 def test_the_controller_table_and_the_config_group_list_the_same_controllers():
     group = Path(mdopt_racecar.conf.__file__).parent / "controller"
-    assert sorted(p.stem for p in group.glob("*.yaml")) == sorted(CONTROLLERS)
+    assert sorted(p.stem for p in group.glob("*.yaml")) == sorted([*CONTROLLERS, ANY])  # any: each candidate's
     ids = [config.ID for kind in CONTROLLERS.values() for config in kind.variants.values()]
     assert len(set(ids)) == len(ids), f"two configurations share a kernel id: {ids}"
     for name, kind in CONTROLLERS.items():

@@ -107,3 +107,34 @@ def test_hydra_composes_the_system_group_with_overrides() -> None:
     setup = plugin.setup({**config, "seed": 0})
     assert setup.space["mass"].upper == 3.0
     assert setup.make_evaluator().settings.limits.time_limit == 40.0
+
+
+def _choice_config() -> dict[str, Any]:
+    from mdopt import compose_config
+
+    return compose_config(["system=uav_stub", "uav_position=choice"])
+
+
+def test_conformance_with_the_position_loop_a_conditional_parameter() -> None:
+    config = _choice_config()
+    space = plugin.setup(config).space
+    assert "kp_pos" not in space.names and space.names[-1] == "position_loop"
+    assert space["position_loop"].choices == ("pd", "damped")
+    check_system(plugin.SYSTEM, config, evaluations=4)  # the initial point, then damped, then random points
+
+
+def test_the_damped_loop_is_critically_damped_at_its_bandwidth(make_candidate: Any) -> None:
+    from mdopt_uav_stub.evaluator import position_gains
+
+    space = plugin.setup(_choice_config()).space
+    values = {**space.initial().values, "position_loop": "damped", "position_loop.damped.bandwidth": 2.0}
+    del values["position_loop.pd.kp"], values["position_loop.pd.kd"]
+    assert position_gains(space.params(values)) == {"kp_pos": 4.0, "kd_pos": 4.0}
+    assert position_gains(space.initial()) == {"kp_pos": 2.0, "kd_pos": 2.0}  # pd's initial gains
+
+
+def test_a_position_loop_with_other_options_or_gains_is_refused() -> None:
+    config = _choice_config()
+    config["uav_position"]["params"]["position_loop"]["damped"] = {"omega": {"lower": 1.0, "upper": 2.0}}
+    with pytest.raises(SpaceError, match="expected the options and gains pd: kp, kd; damped: bandwidth"):
+        plugin.setup(config)
