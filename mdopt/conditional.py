@@ -51,7 +51,8 @@ class Conditional:
         unknown = [o for o in self.branches if o not in selector.choices]
         if unknown:
             raise SpaceError(
-                f"parameter {self.name!r}: unknown option(s) {', '.join(unknown)}; options: {', '.join(selector.choices)}"
+                f"parameter {self.name!r}: unknown option(s) {', '.join(unknown)}; "
+                f"options: {', '.join(selector.choices)}"
             )
         branches = {o: tuple(self.branches.get(o, ())) for o in selector.choices}
         for option, subs in branches.items():

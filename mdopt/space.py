@@ -133,7 +133,8 @@ class SearchSpace:
         return len(self._parameters)
 
     def columns(self) -> list[str]:
-        """Flat column names for every parameter, vectors expanded as ``name[i]``, a conditional's option then its sub-parameters."""
+        """Flat column names for every parameter: vectors expanded as ``name[i]``, a conditional
+        as its option then its sub-parameters."""
         return [column for p in self._parameters for column in p.columns()]
 
     def describe(self) -> dict[str, Any]:

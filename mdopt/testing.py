@@ -51,7 +51,8 @@ def sample_params(space: SearchSpace, count: int, seed: int) -> list[Params]:
 
 
 def every_option(space: SearchSpace) -> list[Params]:
-    """The initial values with each other option of each free conditional chosen, its sub-parameters at their initial values."""
+    """The initial values with each other option of each free conditional chosen (its
+    sub-parameters at their initial values)."""
     initial = space.initial()
     variants = []
     for p in space.free:

@@ -101,3 +101,27 @@ def test_bad_settings_are_named_in_one_line(space, name, settings, message):
     with pytest.raises(mdopt.ConfigError, match=message) as caught:
         _optuna(space, name, **settings)
     assert "\n" not in str(caught.value)
+
+
+def test_a_conditional_is_asked_define_by_run_the_option_then_only_its_sub_parameters():
+    space = mdopt.SearchSpace.from_table({
+        "mass": {"subspace": "physical", "lower": 1.0, "upper": 3.0},
+        "loop": {"subspace": "control", "choices": ["pd", "damped", "off"],
+                 "pd": {"kp": {"lower": 0.5, "upper": 8.0, "log": True}, "kd": {"lower": 0.1, "upper": 2.0}},
+                 "damped": {"w": {"size": 2, "lower": 1.0, "upper": 3.0}}},
+    })
+    assert list(distributions(space)) == ["mass"]  # the conditional is asked trial by trial
+    optimizer = _optuna(space, "TPESampler", seed=3)
+    seen = set()
+    for _ in range(30):
+        proposal = optimizer.ask()
+        trial = optimizer.native.get_trials(deepcopy=False)[-1]
+        option = proposal.params["loop"]
+        wanted = {"pd": ["loop.pd.kp", "loop.pd.kd"], "damped": ["loop.damped.w[0]", "loop.damped.w[1]"], "off": []}
+        assert list(trial.params) == ["mass", "loop", *wanted[option]]
+        assert {k for k in proposal.params if k.startswith("loop.")} == {k.split("[")[0] for k in wanted[option]}
+        if option == "pd":
+            assert proposal.params["loop.pd.kp"] == pytest.approx(trial.params["loop.pd.kp"])
+        seen.add(option)
+        optimizer.tell(proposal, float(proposal.params["mass"]) + (0.0 if option == "pd" else 1.0))
+    assert seen == {"pd", "damped", "off"}

@@ -29,7 +29,8 @@ def test_each_option_searches_its_controllers_parameters_as_its_own_config_does(
     for name in CONTROLLERS:
         alone = setup(compose_config(f"controller={name}", *profile_args)).space
         subs = conditional.branches[name]
-        assert [s.name for s in subs] == [f"{CONTROLLER_TYPE}.{name}.{p}" for p in alone.names if p in CONTROLLERS[name].params]
+        own_names = [p for p in alone.names if p in CONTROLLERS[name].params]
+        assert [s.name for s in subs] == [f"{CONTROLLER_TYPE}.{name}.{p}" for p in own_names]
         for sub in subs:
             own = alone[sub.name.rsplit(".", 1)[1]]
             assert dataclasses.replace(sub, name=own.name) == own  # the same bounds, initial value and scale
