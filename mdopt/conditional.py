@@ -39,6 +39,8 @@ class Conditional:
     branches: Mapping[str, tuple[Parameter, ...]]
     init: str | None = None
     _selector: Choice = field(init=False, repr=False, compare=False)
+    _starts: dict[str, int] = field(init=False, repr=False, compare=False)
+    _resting: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         selector = Choice(self.name, self.subspace, tuple(self.choices), self.init)
@@ -68,6 +70,15 @@ class Conditional:
                     raise SpaceError(f"parameter {sub.name!r}: a sub-parameter of option {option!r} is named "
                                      f"{self.name}.{option}.NAME")
         object.__setattr__(self, "branches", branches)
+        # Read for every candidate: where each option's coordinates start in this conditional's
+        # slice, and the slice with every sub-parameter at its initial value.
+        starts, position = {}, 1
+        for option in selector.choices:
+            starts[option] = position
+            position += sum(sub.width for sub in branches[option])
+        object.__setattr__(self, "_starts", starts)
+        resting = [np.asarray(sub.unit(sub.initial), dtype=float) for sub in self.subs]
+        object.__setattr__(self, "_resting", np.concatenate([np.zeros(1), *resting]))
 
     # -- shape ----------------------------------------------------------------------------
 
@@ -87,14 +98,6 @@ class Conditional:
     def columns(self) -> list[str]:
         return [self.name, *(column for sub in self.subs for column in sub.columns())]
 
-    def _offsets(self) -> dict[str, int]:
-        # Where each option's sub-parameters start in this conditional's slice of the unit box.
-        offsets, position = {}, 1
-        for option in self.choices:
-            offsets[option] = position
-            position += sum(sub.width for sub in self.branches[option])
-        return offsets
-
     # -- values ---------------------------------------------------------------------------
 
     def initial_values(self) -> dict[str, Any]:
@@ -106,7 +109,7 @@ class Conditional:
         """The option of the first coordinate and its sub-parameters from theirs; the others are not read."""
         option = str(self._selector.from_unit(unit[:1]))
         values: dict[str, Any] = {self.name: option}
-        position = self._offsets()[option]
+        position = self._starts[option]
         for sub in self.branches[option]:
             values[sub.name] = sub.from_unit(unit[position : position + sub.width])
             position += sub.width
@@ -118,10 +121,10 @@ class Conditional:
         The other options' coordinates rest at their initial values: never read, but defined,
         so the normalised space of the statistics is the same whichever backend searched it.
         """
-        unit = np.array([sub_value for sub in self.subs for sub_value in sub.unit(sub.initial)], dtype=float)
-        unit = np.concatenate([self._selector.unit(option), unit])
+        unit = self._resting.copy()
+        unit[0] = self._selector.unit(option)[0]
         active = np.asarray(sub_unit, dtype=float).reshape(-1)
-        start = self._offsets()[option]
+        start = self._starts[option]
         width = sum(sub.width for sub in self.branches[option])
         if active.size != width:
             raise SpaceError(f"option {option!r} of {self.name!r} has {width} coordinates, got {active.size}")

@@ -108,6 +108,7 @@ def test_without_a_conditional_nevergrad_searches_one_flat_array_as_before():
 
     plain = SearchSpace.from_table({"mass": TABLE["mass"], "v": TABLE["v"]})
     assert type(parametrization(plain, 0)) is ng.p.Array
+    assert type(parametrization(space().freeze(["control"]), 0)) is ng.p.Array  # a frozen conditional is not searched
     root = parametrization(space(), 0)
     assert isinstance(root, ng.p.Dict) and isinstance(root["loop"], ng.p.Choice)
     assert isinstance(root["loop"].choices[0], ng.p.Array) and root["loop"].choices[2].value == "off"

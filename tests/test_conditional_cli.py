@@ -113,3 +113,17 @@ def test_a_sub_parameter_bound_override_reaches_the_space(tmp_path):
     values = [float(r[f"{LOOP}.damped.bandwidth"]) for r in csv.DictReader(open(run / "history.csv"))
               if r[LOOP] == "damped"]
     assert values and max(values) <= 1.5
+
+
+def test_report_and_sensitivity_read_a_run_with_a_conditional(tmp_path):
+    run = finished(tmp_path / "run", *COMMON, "budget=16", "executor=serial")
+    report = subprocess.run([MDOPT, "report", str(run), "--out", str(tmp_path / "report")], capture_output=True,
+                            text=True, timeout=300)
+    assert report.returncode == 0, report.stderr
+    best = (tmp_path / "report" / "best_parameters.csv").read_text()
+    assert LOOP in best
+    noise = subprocess.run([MDOPT, "sensitivity", str(run), "--trials", "4", "--scales", "0.05", "--progress", "none",
+                            "--out", str(tmp_path / "noise")], capture_output=True, text=True, timeout=300)
+    assert noise.returncode == 0, noise.stderr
+    rows = list(csv.DictReader(open(tmp_path / "noise" / "sensitivity.csv")))
+    assert {r["subspace"] for r in rows} >= {"control"}
