@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -82,15 +83,24 @@ class ParetoWriter(Observer):
             self.flush()
 
 
+def judged(columns: Mapping[str, Sequence[str]], goals: Goals) -> tuple[np.ndarray, np.ndarray]:
+    """Every evaluation's objectives (own units, a row each) from ``history.csv``'s columns, and whether it
+    is on the front's side: feasible, within every constraint, every objective known."""
+    rows = len(columns["feasible"])
+    values = np.array([[float(v) if v else math.nan for v in columns[name]] for name in goals.names],
+                      dtype=float).T.reshape(rows, len(goals.names))
+    kept = np.array([v == "true" for v in columns["feasible"]], dtype=bool) & np.all(np.isfinite(values), axis=1)
+    for constraint in goals.constraints:
+        kept &= np.array([bool(v) and float(v) == 0.0 for v in columns[f"violation.{constraint.name}"]], dtype=bool)
+    return values, kept
+
+
 def feasible_points(run_dir: Path, goals: Goals) -> np.ndarray:
     """Every feasible evaluation's objectives (own units) from ``history.csv``: within every constraint too."""
     with open(run_dir / HISTORY, newline="", encoding="utf-8") as handle:
-        rows = list(csv.DictReader(handle))
-    violations = [f"violation.{c.name}" for c in goals.constraints]
-    kept = [[float(row[n]) for n in goals.names] for row in rows
-            if row["feasible"] == "true" and all(float(row[v]) == 0.0 for v in violations)]
-    points = np.array(kept, dtype=float).reshape(-1, len(goals.names))
-    return points[np.all(np.isfinite(points), axis=1)]
+        header, *body = list(csv.reader(handle))
+    values, kept = judged({name: [row[i] for row in body] for i, name in enumerate(header)}, goals)
+    return values[kept]
 
 
 def pareto_plot(run_dir: Path, goals: Goals, title: str) -> Path:

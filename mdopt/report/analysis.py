@@ -20,6 +20,7 @@ from ..registry import registry
 from ..space import SearchSpace
 from ..system import SystemSetup
 from ..stats import covariance_norm
+from .fronts import hypervolumes, run_goals
 from .groups import Group
 from .runs import Run
 
@@ -39,6 +40,8 @@ class Series:
     best: np.ndarray
     feasible_share: np.ndarray
     cov_norm: np.ndarray
+    #: The front's hypervolume after each generation, for a run with several objectives (else NaN).
+    hypervolume: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -110,7 +113,8 @@ def _cell(parameter: Any, text: str) -> Any:
 def series(run: Run, setups: Setups) -> Series:
     history = run.history
     generations = np.unique(history.generation)
-    points = unit_points(run, setups.setup(run.config).space)
+    setup = setups.setup(run.config)
+    points = unit_points(run, setup.space)
     feasible_objectives = np.where(history.feasible, history.objective, np.inf)
     best_so_far = np.minimum.accumulate(feasible_objectives) if len(history) else feasible_objectives
     rows = []
@@ -127,7 +131,9 @@ def series(run: Run, setups: Setups) -> Series:
             covariance_norm(points[members]),
         ))
     table = np.array(rows, dtype=float).reshape(-1, 6)
-    return Series(*(table[:, i] for i in range(6)))
+    goals = run_goals(run, setup.metrics)
+    volumes = hypervolumes(run, goals) if goals is not None else np.full(len(generations), math.nan)
+    return Series(*(table[:, i] for i in range(6)), volumes)
 
 
 def evaluations_to(run: Run, threshold: float) -> int | None:

@@ -21,9 +21,11 @@ import numpy as np
 from ..errors import ConfigError
 from ..outputs import HISTORY
 from ..registry import registry
+from ..space import SearchSpace
 from ..threads import one_native_thread
-from . import figures
+from . import choices, figures, front_figures
 from .analysis import WITHIN, Setups, Summary, best_run, series, summarise
+from .fronts import GroupFront, group_front, run_goals
 from .document import Block, Heading, Image, Paragraph, Table, html_page, markdown
 from .groups import Group, check_one_system, group_runs, paper_value
 from .mlflow_runs import MLFLOW_PREFIX, load_experiment
@@ -41,6 +43,8 @@ class Report:
     files: tuple[Path, ...]
     groups: tuple[Group, ...]
     summaries: tuple[Summary, ...]
+    #: Each group's Pareto front, None for a group with one objective.
+    fronts: tuple[GroupFront | None, ...]
     #: The MLflow run the report was logged to, if any.
     logged_to: str | None
 
@@ -84,6 +88,10 @@ def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report
               "Norm of the covariance of each generation's candidates in the normalised space"),
         Image(figures.feasible_share(drawn, out_dir / figures.FEASIBLE), "Feasible share of each generation"),
     ]
+    fronts = [None if (goals := run_goals(g.runs[0], setups.setup(g.runs[0].config).metrics)) is None
+              else group_front(g, goals) for g in groups]
+    pictures += _front_pictures(groups, fronts, drawn, out_dir, setup.objective_label)
+    pictures += _choice_pictures(groups, setup.space, out_dir)
     bests = [GroupBest(g.label, r.config, _flat_params(r.best), float(r.best.get("objective", math.nan)), *style)
              for g, style in zip(groups, figures.styles()) if (r := best_run(g)) is not None and r.best.get("params")]
     system = registry().system(system_name)
@@ -92,12 +100,42 @@ def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report
                      for p in system.report_figures(bests, str(out_dir))]
     experiment = next((r.config["experiment"] for r in runs if r.config.get("experiment")), None)
     parameters_csv = _parameters_csv(groups, out_dir / PARAMETERS)
-    blocks = _blocks(system_name, sources, runs, groups, summaries, experiment, setup.objective_label, pictures)
+    blocks = _blocks(system_name, sources, runs, groups, summaries, fronts, experiment, setup.objective_label,
+                     pictures)
     title = f"mdopt report: {experiment['name'] if experiment else system_name}"
     (out_dir / MARKDOWN).write_text(markdown([Heading(title, 1), *blocks]), encoding="utf-8")
     (out_dir / HTML).write_text(html_page([Heading(title, 1), *blocks], title), encoding="utf-8")
     files = (out_dir / MARKDOWN, out_dir / HTML, parameters_csv, *(p.path for p in pictures))
-    return Report(out_dir, files, tuple(groups), tuple(summaries), _log_to_parent(runs, files))
+    return Report(out_dir, files, tuple(groups), tuple(summaries), tuple(fronts), _log_to_parent(runs, files))
+
+
+def _front_pictures(groups: Sequence[Group], fronts: Sequence[GroupFront | None],
+                    drawn: Sequence[tuple[str, Sequence[Any]]], out_dir: Path, objective: str) -> list[Image]:
+    """The fronts (one figure per set of objectives the groups optimised) and the hypervolume per generation."""
+    by_goals: dict[tuple[str, ...], list[tuple[str, GroupFront, str, str]]] = {}
+    for group, front, style in zip(groups, fronts, figures.styles()):
+        if front is not None:
+            by_goals.setdefault(front.goals.names, []).append((group.label, front, *style))
+    pictures = []
+    for k, (names, members) in enumerate(by_goals.items()):
+        path = out_dir / (front_figures.FRONTS if k == 0 else front_figures.FRONTS.replace(".png", f"_{k + 1}.png"))
+        pictures.append(Image(front_figures.figure(members, path, objective),
+                              f"Pareto front of each group: {', '.join(names)}"))
+    if pictures:
+        pictures.append(Image(figures.hypervolume(drawn, out_dir / figures.HYPERVOLUME),
+                              "Hypervolume of each run's front per generation, with the run's own reference point"))
+    return pictures
+
+
+def _choice_pictures(groups: Sequence[Group], space: SearchSpace, out_dir: Path) -> list[Image]:
+    """The share of each option of every free choice parameter per generation, if the space has one."""
+    columns = choices.choice_columns(space, [g.runs[0].config for g in groups])
+    shown = [g for g in groups if all(c in r.history.columns for r in g.runs for c, _ in columns)]
+    if not columns or not shown:
+        return []
+    drawn = [(g.label, [choices.group_shares(g, c, options) for c, options in columns]) for g in shown]
+    return [Image(choices.figure(drawn, out_dir / choices.CHOICES),
+                  f"Share of each option of {', '.join(c for c, _ in columns)} per generation")]
 
 
 def _number(value: float, digits: int = 5) -> str:
@@ -113,8 +151,8 @@ def _paper(group: Group, experiment: Mapping[str, Any] | None) -> str:
 
 
 def _blocks(system: str, sources: Sequence[str], runs: Sequence[Run], groups: Sequence[Group],
-            summaries: Sequence[Summary], experiment: Mapping[str, Any] | None, objective: str,
-            pictures: Sequence[Image]) -> list[Block]:
+            summaries: Sequence[Summary], fronts: Sequence[GroupFront | None], experiment: Mapping[str, Any] | None,
+            objective: str, pictures: Sequence[Image]) -> list[Block]:
     what = f"experiment {experiment['name']}, " if experiment else ""
     blocks: list[Block] = [Paragraph(
         f"{len(runs)} runs of {system} ({what}from {', '.join(sources)}) in {len(groups)} groups, "
@@ -126,20 +164,56 @@ def _blocks(system: str, sources: Sequence[str], runs: Sequence[Run], groups: Se
     if has_paper:
         header += ("paper",)
     rows = []
-    for group, summary in zip(groups, summaries):
+    for group, summary, front in zip(groups, summaries, fronts):
+        if front is not None:
+            continue
         seeds = " / ".join(f"{seed}: {_number(value)}" for seed, value in summary.best_by_seed)
         row = (group.label, str(len(group.runs)), seeds, _number(summary.median),
                f"{_number(summary.mean)} ± {_number(summary.std, 3)}", f"{100 * summary.feasible_share:.0f} %",
                f"{_number(summary.evaluations_to_best)} ({summary.runs_reaching}/{len(group.runs)} runs)",
                _number(summary.wall_time, 3))
         rows.append(row + ((_paper(group, experiment),) if has_paper else ()))
-    blocks += [Heading("Results by group"), Table(header, tuple(rows))]
-    if has_paper and experiment:
+    if rows:
+        blocks += [Heading("Results by group"), Table(header, tuple(rows))]
+    if has_paper and experiment and rows:
         blocks.append(Paragraph(f"paper: the figure of merit the paper reports ({experiment.get('objective', '')}), "
                                 f"from the experiment config."))
+    blocks += _front_blocks(groups, summaries, fronts)
     blocks += [Heading("Figures"), *pictures]
     blocks += [Heading("Best candidate of each group, by subspace"), _parameters_table(groups),
                Paragraph(f"Vectors are summarised; {PARAMETERS} beside this report holds every value.")]
+    if any(f is not None for f in fronts):
+        blocks.append(Paragraph("A group with several objectives shows the candidate with the best system "
+                                "objective here; the members of each run's front are in its pareto.csv."))
+    return blocks
+
+
+def _front_blocks(groups: Sequence[Group], summaries: Sequence[Summary],
+                  fronts: Sequence[GroupFront | None]) -> list[Block]:
+    """For the groups with several objectives: each front's size, and its members' objectives."""
+    multi = [(g, s, f) for g, s, f in zip(groups, summaries, fronts) if f is not None]
+    if not multi:
+        return []
+    rows = []
+    for group, summary, front in multi:
+        rows.append((group.label, str(len(group.runs)), ", ".join(f"{o.name} ({o.direction})" for o in
+                                                                  front.goals.objectives),
+                     str(len(front.members)), " / ".join(f"{seed}: {size}" for seed, size, _ in front.by_seed),
+                     " / ".join(f"{seed}: {_number(volume, 4)}" for seed, _, volume in front.by_seed),
+                     f"{100 * summary.feasible_share:.0f} %", _number(summary.wall_time, 3)))
+    blocks: list[Block] = [
+        Heading("Pareto fronts by group"),
+        Table(("group", "runs", "objectives", "front (all seeds)", "front per seed", "hypervolume per seed",
+               "feasible", "wall time per run [s]"), tuple(rows)),
+        Paragraph("A group's front: its seeds' feasible candidates (within every constraint) that no other beats in "
+                  "every objective. Each run's hypervolume is at its end, from its own reference point "
+                  "(hypervolume_reference, else its first feasible generation's worst), as MLflow logged it."),
+    ]
+    for group, _, front in multi:
+        header = ("member", "seed", "generation", "index", *front.goals.names)
+        members = tuple((str(k), str(m.seed), str(m.generation), str(m.index), *(_number(v, 6) for v in m.values))
+                        for k, m in enumerate(front.members))
+        blocks += [Heading(f"Front of {group.label}", 3), Table(header, members)]
     return blocks
 
 

@@ -6,10 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..cli import EXIT_INTERRUPTED, EXIT_USAGE
 from ..errors import MdoptError
+from ..interrupts import interruptible
 from .mlflow_runs import MLFLOW_PREFIX
-
-EXIT_USAGE = 2
 
 
 def default_out(source: str) -> Path:
@@ -33,11 +33,16 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     from .build import MARKDOWN, report
 
+    out = args.out or default_out(args.paths[0])
     try:
-        done = report(args.paths, args.out or default_out(args.paths[0]), args.tracking_uri)
+        with interruptible():  # a report of many runs takes a while: Ctrl-C must stop it
+            done = report(args.paths, out, args.tracking_uri)
     except MdoptError as error:
         print(f"mdopt report: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"mdopt report: interrupted; {out} may hold part of a report, run the command again", file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(f"mdopt report: {sum(len(g.runs) for g in done.groups)} runs in {len(done.groups)} groups; "
           f"{done.out_dir / MARKDOWN}")
     if done.logged_to:

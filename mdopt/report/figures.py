@@ -19,6 +19,7 @@ from .analysis import Series
 CONVERGENCE = "convergence.png"
 COVARIANCE = "covariance_norm.png"
 FEASIBLE = "feasible_share.png"
+HYPERVOLUME = "hypervolume.png"
 #: Okabe & Ito's colour-blind-safe palette (black last, as the other lines are drawn over it).
 PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
 STYLES = ("-", "--", ":", "-.")
@@ -49,12 +50,18 @@ def _band(axes, x, values, colour, style, label):  # type: ignore[no-untyped-def
     axes.plot(x, median, color=colour, ls=style, lw=1.6, label=label)
 
 
-def _figure(panels: int, width: float = 7.5):  # type: ignore[no-untyped-def]
+def pyplot():  # type: ignore[no-untyped-def]
+    """matplotlib's pyplot on the file-only Agg backend, imported when a figure is drawn."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _figure(panels: int, width: float = 7.5):  # type: ignore[no-untyped-def]
+    plt = pyplot()
     figure, axes = plt.subplots(1, panels, figsize=(width * panels * 0.75 if panels > 1 else width, 4.6), dpi=110,
                                 squeeze=False)
     return plt, figure, list(axes[0])
@@ -117,3 +124,16 @@ def feasible_share(groups: Sequence[tuple[str, Sequence[Series]]], path: Path) -
     axes.set_ylabel("feasible candidates of the generation [%]")
     axes.grid(alpha=0.3)
     return _finish(plt, figure, [axes], path, "Feasible share per generation")
+
+
+def hypervolume(groups: Sequence[tuple[str, Sequence[Series]]], path: Path) -> Path:
+    """The hypervolume of each run's front after each generation, with the run's own reference point."""
+    plt, figure, (axes,) = _figure(1)
+    for (label, runs), (colour, style) in zip(groups, styles()):
+        x, values = _stack(runs, lambda s: s.hypervolume)
+        if np.isfinite(values).any():
+            _band(axes, x, values, colour, style, label)
+    axes.set_xlabel("evaluations")
+    axes.set_ylabel("hypervolume of the front so far")
+    axes.grid(alpha=0.3)
+    return _finish(plt, figure, [axes], path, "Hypervolume per generation (each run's own reference point)")
