@@ -129,3 +129,19 @@ def test_a_run_without_a_feasible_candidate_gives_one_line(make_config, tmp_path
         run(make_config(system__name="broken", budget=16), tmp_path / "run")
     assert study(tmp_path / "run", tmp_path / "out") == 2
     assert "found no feasible candidate: there is no optimum to study" in capsys.readouterr().err
+
+
+def test_a_run_with_a_choice_and_two_objectives_is_studied_on_its_own_objective(make_config, tmp_path, capsys):
+    params = {**make_config()["system"]["params"], "mode": {"subspace": "decision", "choices": [0.0, 0.25, 1.0]}}
+    run(make_config(budget=16, system__params=params, objectives=["objective", "distance:maximize"]),
+        tmp_path / "run")
+    capsys.readouterr()
+    assert study(tmp_path / "run", tmp_path / "noise", "--scales", "0.01,0.5", "--trials", "6") == 0
+    error = capsys.readouterr().err
+    assert error.startswith("mdopt sensitivity: note: the run had objectives [objective,distance]; ") and \
+        "measures the system's own objective and feasibility\n" in error, error
+    assert len(table(tmp_path / "noise" / "sensitivity.csv")) == 8
+    trials = table(tmp_path / "noise" / "gaussian_trials.csv")
+    assert len(trials) == 48 and all(r["feasible"] == "true" for r in trials)
+    assert study(tmp_path / "run", tmp_path / "sobol", "--method", "sobol", "--budget", "64") == 0
+    assert {r["group"] for r in table(tmp_path / "sobol" / "sobol.csv")} == {"physical", "decision", "control"}

@@ -11,6 +11,8 @@ from typing import NoReturn
 from ..cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
 from ..errors import ConfigError, MdoptError
 from ..interrupts import interruptible
+from ..objectives import Goals
+from ..outputs import BEST
 from ..settings import PROGRESS_MODES
 from . import gaussian, indices
 from .source import RunSource, load_run
@@ -67,6 +69,8 @@ def main(argv: list[str]) -> int:
         else:
             study = indices.GlobalStudy(arguments.method, arguments.budget, arguments.groups, arguments.seed)
         source = load_run(arguments.run_dir, arguments.overrides)
+        if source.prepared.goals is not None:
+            print(f"mdopt sensitivity: note: {_goals_note(source.prepared.goals)}", file=sys.stderr)
         out = arguments.out or arguments.run_dir / "sensitivity"
         with interruptible():
             if isinstance(study, gaussian.NoiseStudy):
@@ -120,6 +124,15 @@ def _finish(source: RunSource, files: list[Path], metrics: dict[str, list[float]
     where = f"  logged to MLflow run {run_id}" if run_id else "  (not logged: the run has no MLflow run to add to)"
     optimum = f"mdopt sensitivity: {source.run_dir}, optimum {source.objective:.6g}"
     return [optimum, *lines, *(f"  wrote {f}" for f in files), where]
+
+
+def _goals_note(goals: Goals) -> str:
+    """What a study of a run with several objectives or constraints measures, in a line."""
+    what = f"objectives [{','.join(goals.names)}]" if goals.multi else "one objective"
+    bounds = f" and constraints on {', '.join(c.name for c in goals.constraints)}" if goals.constraints else ""
+    unbounded = ", not the run's constraints" if goals.constraints else ""
+    return (f"the run had {what}{bounds}; the study perturbs {BEST}'s best (by the first objective) and measures "
+            f"the system's own objective and feasibility{unbounded}")
 
 
 def _robustness(name: str, rows: list[gaussian.Row]) -> str:
