@@ -21,6 +21,8 @@ from typing import Any, NoReturn
 import numpy as np
 
 from mdopt import ConfigError, MdoptError, compose_config
+from mdopt.cli import EXIT_INTERRUPTED, EXIT_USAGE
+from mdopt.interrupts import interruptible
 
 from .mincurv import MinCurvResult, MinCurvSettings, QPStep, optimise
 from .mincurv_outputs import CSV, GAINS, PICTURE, YAML, RunGains, draw, lap_time, read_run_gains, table_rows
@@ -34,7 +36,6 @@ LABELS = {
     "theoretical": "theoretical (friction profile)",
     "lqr_default": "LQR, default gains",
     "lqr_tuned": "LQR, gains of --gains-from",
-    "joint_optimum": "joint optimum (CMA + LQR run)",
 }
 _OPTIONS = {"width": float, "margin": float, "kappa_max": float, "step": float, "min_iterations": int,
             "max_iterations": int, "tolerance": float}
@@ -131,9 +132,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     default_gains = {k: float(config["controller"]["params"][k]["init"]) for k in GAINS}
     times: dict[str, float | str | None] = {"theoretical": settings.laps * lap_time(line)}
     times["lqr_default"] = drive(config, line, default_gains)
+    labels = dict(LABELS)
     if run_gains is not None:
         times["lqr_tuned"] = drive(config, line, run_gains.gains)
-        times["joint_optimum"] = run_gains.joint_optimum
+        times[run_gains.key] = run_gains.best
+        labels[run_gains.key] = run_gains.label()
     out.mkdir(parents=True, exist_ok=True)
     write_tum_csv(line, out / CSV)
     curvature = {"centerline": float(np.sum(track.ckappa**2) * track.spacing),
@@ -142,7 +145,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "track": track.name, "laps": settings.laps, "length_m": line.plength,
         "lap_time_s": lap_time(line),
         "times_s": times,
-        "table": table_rows(times, LABELS),
+        "table": table_rows(times, labels),
         "solver": f"clarabel {version('clarabel')}", "iterations": result.iterations, "converged": result.converged,
         "last_shift_m": result.last_shift, "qp_seconds": result.qp_seconds,
         "summed_squared_curvature": curvature,
@@ -164,8 +167,12 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 def main(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
     try:
-        run(args)
+        with interruptible():  # the QP iterations and the LQR laps take a while: Ctrl-C must stop them
+            run(args)
     except MdoptError as error:
         print(f"{PROG}: error: {error}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted before its outputs were complete; run the command again", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return 0

@@ -33,13 +33,39 @@ GAINS = ("q1", "q2", "q3", "q4", "r")
 PAPER_SPIELBERG = {"theoretical": 67.80, "lqr_default": 73.64, "lqr_tuned": 69.34, "joint_optimum": 62.93}
 
 
+SUBSPACES = ("physical", "decision", "control")
+
+
 @dataclass(frozen=True)
 class RunGains:
-    """The LQR gains of a run's best candidate, and that candidate's own time if it was a CMA + LQR run."""
+    """The LQR gains of a run's best candidate, that candidate's own time, and what the run optimised."""
 
     gains: dict[str, float]
     source: str
-    joint_optimum: float | None
+    #: The run's best objective (seconds for its laps), if its best.yaml has one.
+    best: float | None
+    #: The subspaces it searched, from its config's ``space.freeze``; the joint optimum searched all three.
+    searched: tuple[str, ...]
+    optimizer: str
+    controller: str
+
+    @property
+    def joint(self) -> bool:
+        return set(self.searched) == set(SUBSPACES)
+
+    @property
+    def key(self) -> str:
+        """The comparison table's row for the run's best: the paper's joint optimum only if it was one."""
+        return "joint_optimum" if self.joint else "run_best"
+
+    def label(self) -> str:
+        """What the run's best is, from what it optimised: ``joint optimum (CMA + LQR run)``, or
+        ``run's best, CMA on control only (physical, decision frozen)``."""
+        optimizer = self.optimizer or "its optimiser"
+        if self.joint:
+            return f"joint optimum ({optimizer} + {self.controller.upper() or 'LQR'} run)"
+        frozen = ", ".join(s for s in SUBSPACES if s not in self.searched)
+        return f"run's best, {optimizer} on {', '.join(self.searched) or 'nothing'} only ({frozen} frozen)"
 
 
 def _find(document: Any, names: tuple[str, ...]) -> dict[str, float]:
@@ -68,11 +94,14 @@ def read_run_gains(run: Path) -> RunGains:
         raise ConfigError(f"--gains-from: {best_path} holds no LQR gains ({', '.join(GAINS)}); "
                           "give a run made with controller=lqr")
     config_path = best_path.parent / "config.yaml"
-    config = yaml.safe_load(config_path.read_text()) if config_path.is_file() else {}
-    optimizer = str(((config or {}).get("optimizer") or {}).get("name", ""))
+    config = (yaml.safe_load(config_path.read_text()) if config_path.is_file() else None) or {}
+    freeze = (config.get("space") or {}).get("freeze") or []
+    frozen = {freeze} if isinstance(freeze, str) else set(freeze)
     objective = best.get("objective")
-    joint = float(objective) if optimizer.upper().startswith("CMA") and objective is not None else None
-    return RunGains(gains, str(best_path.parent), joint)
+    return RunGains(gains, str(best_path.parent), None if objective is None else float(objective),
+                    tuple(s for s in SUBSPACES if s not in frozen),
+                    str((config.get("optimizer") or {}).get("name", "")),
+                    str((config.get("controller") or {}).get("name", "")))
 
 
 def lap_time(line: RaceLine) -> float:
@@ -92,12 +121,14 @@ def write_tum_csv(line: RaceLine, path: Path) -> Path:
 
 
 def table_rows(times: Mapping[str, float | str | None], labels: Mapping[str, str]) -> list[str]:
-    """The comparison table as text lines, the paper's figure beside each row."""
-    lines = [f"{'':31} {'mdopt':>30} {'paper':>7}"]
+    """The comparison table as text lines, the paper's figure beside each row that has one."""
+    width = max(31, *map(len, labels.values()))
+    lines = [f"{'':{width}} {'mdopt':>30} {'paper':>7}"]
     for key, label in labels.items():
         value = times.get(key)
         shown = f"{value:.2f}" if isinstance(value, float) else str(value if value is not None else "-")
-        lines.append(f"{label:31} {shown:>30} {PAPER_SPIELBERG[key]:>7.2f}")
+        paper = f"{PAPER_SPIELBERG[key]:.2f}" if key in PAPER_SPIELBERG else "-"
+        lines.append(f"{label:{width}} {shown:>30} {paper:>7}")
     lines.append("(paper: Spielberg, seconds for two laps)")
     return lines
 

@@ -13,7 +13,7 @@ import yaml
 from mdopt import ConfigError
 from mdopt_racecar.mincurv import MinCurvSettings, node_derivatives, optimise, qp_step, reference
 from mdopt_racecar.mincurv_command import race_line
-from mdopt_racecar.mincurv_outputs import TUM_HEADER, read_run_gains, write_tum_csv
+from mdopt_racecar.mincurv_outputs import TUM_HEADER, read_run_gains, table_rows, write_tum_csv
 from mdopt_racecar.raceline import RaceLineLimits
 from mdopt_racecar.speed_profile import FrictionSpeed
 from mdopt_racecar.track import load_track, track_names
@@ -102,12 +102,28 @@ def test_the_csv_is_tums_raceline_format(tmp_path):
     assert np.allclose(vx[1:] ** 2, vx[:-1] ** 2 + 2 * ax[:-1] * line.spacing, atol=1e-4)
 
 
+@pytest.mark.parametrize(("freeze", "label"), [
+    (["physical", "decision"], "run's best, TwoPointsDE on control only (physical, decision frozen)"),
+    ("physical", "run's best, TwoPointsDE on decision, control only (physical frozen)"),
+])
+def test_a_run_that_froze_subspaces_is_labelled_by_what_it_searched(tmp_path, freeze, label):
+    (tmp_path / "best.yaml").write_text(yaml.safe_dump(
+        {"objective": 66.3, "params": {"control": {"q1": 2.0, "q2": 0.1, "q3": 3.0, "q4": 0.2, "r": 9.0}}}))
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(
+        {"optimizer": {"name": "TwoPointsDE"}, "controller": {"name": "lqr"}, "space": {"freeze": freeze}}))
+    gains = read_run_gains(tmp_path)
+    assert not gains.joint and gains.key == "run_best" and gains.label() == label
+    (row,) = [r for r in table_rows({gains.key: gains.best}, {gains.key: gains.label()}) if r.startswith(label)]
+    assert row.split()[-2:] == ["66.30", "-"]  # no paper figure beside a run that was not the joint optimum
+
+
 def test_gains_are_read_robustly_and_a_run_without_them_is_one_error(tmp_path):
     (tmp_path / "best.yaml").write_text(yaml.safe_dump(
         {"objective": 63.1, "params": {"control": {"q1": 2.0, "q2": 0.1, "q3": 3.0, "q4": 0.2, "r": 9.0}}}))
-    (tmp_path / "config.yaml").write_text(yaml.safe_dump({"optimizer": {"name": "CMA"}}))
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump({"optimizer": {"name": "CMA"}, "controller": {"name": "lqr"}}))
     gains = read_run_gains(tmp_path)
-    assert gains.gains == {"q1": 2.0, "q2": 0.1, "q3": 3.0, "q4": 0.2, "r": 9.0} and gains.joint_optimum == 63.1
+    assert gains.gains == {"q1": 2.0, "q2": 0.1, "q3": 3.0, "q4": 0.2, "r": 9.0} and gains.best == 63.1
+    assert gains.key == "joint_optimum" and gains.label() == "joint optimum (CMA + LQR run)"
     (tmp_path / "best.yaml").write_text(yaml.safe_dump({"objective": 70.0, "params": {"control": {"lookahead": 1}}}))
     with pytest.raises(ConfigError, match="holds no LQR gains"):
         read_run_gains(tmp_path)
@@ -151,3 +167,24 @@ def test_the_command_writes_line_times_table_and_picture_with_a_runs_gains(tmp_p
     assert any("joint optimum" in row for row in report["table"])
     assert np.loadtxt(tmp_path / "out" / "mincurv.csv", delimiter=";").shape[1] == 7
     assert (tmp_path / "out" / "mincurv.png").stat().st_size > 20_000
+
+
+@pytest.mark.slow
+@pytest.mark.e2e
+def test_the_command_started_with_sigint_ignored_stops_on_ctrl_c(tmp_path):
+    import signal
+
+    # Started as a script's background job or a test runner's worker is, with SIGINT ignored:
+    # Ctrl-C must stop it all the same.
+    process = subprocess.Popen([MDOPT, "racecar-mincurv", "track=spielberg", "--out", str(tmp_path / "out")],
+                               cwd=tmp_path, text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert process.stdout is not None
+    while not (line := process.stdout.readline()).startswith("QP iteration") and line:
+        pass
+    process.send_signal(signal.SIGINT)
+    _, error = process.communicate(timeout=120)
+    assert process.returncode == 130, error
+    assert error.splitlines() == ["mdopt racecar-mincurv: interrupted before its outputs were complete; "
+                                  "run the command again"]
+    assert not (tmp_path / "out" / "mincurv.yaml").exists()
