@@ -2,9 +2,10 @@
 
 Generic over the search space: every free parameter with a finite set of options (a
 :class:`mdopt.Choice`, or any parameter with ``choices``, such as a conditional parameter's
-chosen option) is one column of ``history.csv``, and each generation's candidates, all of a
-group's seeds together, share its options. A parameter frozen by ``space.freeze`` stays
-at its initial option, so it is left out.
+chosen option, and a choice among its sub-parameters) is one column of ``history.csv``, and
+each generation's candidates, all of a group's seeds together, share its options; where a
+sub-parameter is inactive its cell is empty, so its shares add up to the share it was active
+in. A parameter frozen by ``space.freeze`` stays at its initial option, so it is left out.
 """
 
 from __future__ import annotations
@@ -40,11 +41,12 @@ def choice_columns(space: SearchSpace, configs: Sequence[Mapping[str, Any]]) -> 
     ``configs`` at least."""
     frozen = set.intersection(*(set(RunSettings.from_config(c).freeze) for c in configs))
     found = []
-    for parameter in space.parameters:
-        options = getattr(parameter, "choices", None)
-        if options is None or parameter.subspace.value in frozen:
-            continue
-        found.append((parameter.columns()[0], tuple(str(parameter.flatten(o)[0]).lower() for o in options)))
+    for top in space.parameters:
+        for parameter in (top, *getattr(top, "subs", ())):  # a conditional's own sub-parameters too
+            options = getattr(parameter, "choices", None)
+            if options is not None and parameter.subspace.value not in frozen:
+                # history.csv writes an option as its text, a boolean in lower case
+                found.append((parameter.columns()[0], tuple(str(o).lower() for o in options)))
     return found
 
 
