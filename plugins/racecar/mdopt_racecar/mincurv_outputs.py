@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from mdopt import ConfigError
+from mdopt import ConfigError, Subspace
 
 from .picture import save_figure, speed_path, track_figure
 from .raceline import RaceLine
@@ -32,8 +32,8 @@ GAINS = ("q1", "q2", "q3", "q4", "r")
 #: The paper's table on Spielberg, seconds for two laps (Zheng et al.).
 PAPER_SPIELBERG = {"theoretical": 67.80, "lqr_default": 73.64, "lqr_tuned": 69.34, "joint_optimum": 62.93}
 
-
-SUBSPACES = ("physical", "decision", "control")
+#: The search space's domains, in mdopt's order; a joint optimum searched all of them.
+SUBSPACES = tuple(s.value for s in Subspace)
 
 
 @dataclass(frozen=True)
