@@ -76,7 +76,7 @@ def figure(drawn: Sequence[tuple[str, Sequence[Shares]]], path: Path, columns: i
     parameters = [s.parameter for s in drawn[0][1]]
     wide = min(columns, len(drawn))
     rows_each = -(-len(drawn) // wide)
-    height = 2.7 * rows_each * len(parameters) + 0.9
+    height = 2.7 * rows_each * len(parameters) + 0.75
     figure, grid = plt.subplots(rows_each * len(parameters), wide, figsize=(3.6 * wide + 1.6, height), dpi=110,
                                 squeeze=False, sharex=True, sharey=True)
     for p, parameter in enumerate(parameters):
@@ -99,7 +99,7 @@ def figure(drawn: Sequence[tuple[str, Sequence[Shares]]], path: Path, columns: i
                                              title_fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0),
                                              frameon=False)
     figure.suptitle("Share of each option per generation (all seeds of a group)", fontsize=11)
-    figure.subplots_adjust(left=0.08, right=0.86, bottom=0.5 / height, top=1 - 0.9 / height, wspace=0.08,
+    figure.subplots_adjust(left=0.08, right=0.86, bottom=0.5 / height, top=1 - 0.75 / height, wspace=0.08,
                            hspace=0.35)
     figure.savefig(path, bbox_inches="tight")
     plt.close(figure)
