@@ -89,7 +89,8 @@ def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report
         Image(figures.feasible_share(drawn, out_dir / figures.FEASIBLE), "Feasible share of each generation"),
     ]
     fronts = [None if (goals := run_goals(g.runs[0], setups.setup(g.runs[0].config).metrics)) is None
-              else group_front(g, goals) for g in groups]
+              else group_front(g, goals, [s.hypervolume[-1] if s.hypervolume.size else math.nan for s in drawn_runs])
+              for g, (_, drawn_runs) in zip(groups, drawn)]
     pictures += _front_pictures(groups, fronts, drawn, out_dir, setup.objective_label)
     pictures += _choice_pictures(groups, setup.space, out_dir)
     bests = [GroupBest(g.label, r.config, _flat_params(r.best), float(r.best.get("objective", math.nan)), *style)

@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from ..objectives import OBJECTIVE
-from ..pareto import non_dominated
 from .figures import pyplot
 from .fronts import GroupFront
 
@@ -78,12 +77,8 @@ def figure(drawn: Sequence[tuple[str, GroupFront, str, str]], path: Path, object
 
 
 def _plane(axes, front: GroupFront, colour, style, marker, label):  # type: ignore[no-untyped-def]
-    """One group's front as a staircase of markers over its dominated feasible candidates, faint."""
-    points = front.points
-    signs = np.array(front.goals.signs)
-    on = np.zeros(len(points), dtype=bool)
-    on[non_dominated(points * signs)] = True
-    axes.scatter(points[~on, 0], points[~on, 1], s=7, color=colour, alpha=0.25, linewidths=0)
+    """One group's front as a staircase of markers over its feasible candidates, faint."""
+    axes.scatter(front.points[:, 0], front.points[:, 1], s=7, color=colour, alpha=0.25, linewidths=0)
     members = np.array([m.values for m in front.members], dtype=float).reshape(-1, 2)
     axes.step(members[:, 0], members[:, 1], where="post", color=colour, ls=style, lw=1.2, alpha=0.9)
     axes.scatter(members[:, 0], members[:, 1], s=26, color=colour, marker=marker, zorder=3,

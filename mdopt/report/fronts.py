@@ -10,7 +10,6 @@ the non-dominated set of every feasible evaluation of its seeds together.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -61,26 +60,28 @@ class GroupFront:
     goals: Goals
     #: The group's non-dominated members, best first by the first objective.
     members: tuple[Member, ...]
-    #: Every feasible evaluation's objectives (own units), the front's and the dominated, for a figure.
+    #: Every feasible evaluation's objectives (own units), of every seed: the front's and the dominated.
     points: np.ndarray
     #: Per seed: the size of its run's own front and its hypervolume at the end (its own reference).
     by_seed: tuple[tuple[Any, int, float], ...]
 
 
-def group_front(group: Group, goals: Goals) -> GroupFront:
-    members: list[Member] = []
-    by_seed = []
+def group_front(group: Group, goals: Goals, volumes: Sequence[float]) -> GroupFront:
+    """The group's front; ``volumes``: each run's final hypervolume (its :func:`hypervolumes`' last)."""
+    signs = np.array(goals.signs)
+    points, sizes, candidates = [], [], []
     for run in group.runs:
         values, kept = judged(run.history.columns, goals)
         found = np.flatnonzero(kept)
-        own = non_dominated(values[found] * np.array(goals.signs)) if found.size else np.empty(0, int)
-        volume = hypervolumes(run, goals)
-        by_seed.append((run.seed, int(own.size), float(volume[-1]) if volume.size else math.nan))
-        generations, indices = run.history.generation, run.history.columns.get("index")
-        members += [Member(run.seed, int(generations[i]), int(indices[i]) if indices else int(i),
-                           tuple(map(float, values[i]))) for i in found]
-    points = np.array([m.values for m in members], dtype=float).reshape(-1, len(goals.names))
-    signs = np.array(goals.signs)
-    front = [members[i] for i in non_dominated(points * signs)] if members else []
+        own = found[non_dominated(values[found] * signs)] if found.size else found
+        points.append(values[found])
+        sizes.append(int(own.size))
+        # A candidate its own run dominates is dominated in the group too: only the runs' fronts compete.
+        indices = run.history.columns["index"]
+        candidates += [Member(run.seed, int(run.history.generation[i]), int(indices[i]), tuple(map(float, values[i])))
+                       for i in own]
+    pooled = np.array([m.values for m in candidates], dtype=float).reshape(-1, len(goals.names))
+    front = [candidates[i] for i in non_dominated(pooled * signs)] if candidates else []
     front.sort(key=lambda m: (m.values[0] * signs[0], str(m.seed), m.index))
-    return GroupFront(goals, tuple(front), points, tuple(by_seed))
+    return GroupFront(goals, tuple(front), np.vstack(points),
+                      tuple((r.seed, n, float(v)) for r, n, v in zip(group.runs, sizes, volumes)))
