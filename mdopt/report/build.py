@@ -155,10 +155,11 @@ def _blocks(system: str, sources: Sequence[str], runs: Sequence[Run], groups: Se
             summaries: Sequence[Summary], fronts: Sequence[GroupFront | None], experiment: Mapping[str, Any] | None,
             objective: str, pictures: Sequence[Image]) -> list[Block]:
     what = f"experiment {experiment['name']}, " if experiment else ""
+    several = " Groups with several objectives are compared by their Pareto fronts." if any(fronts) else ""
     blocks: list[Block] = [Paragraph(
         f"{len(runs)} runs of {system} ({what}from {', '.join(sources)}) in {len(groups)} groups, "
         f"grouped by the settings that differ between their configs. Objective: {objective}, lower is better."
-        + (" Groups with several objectives are compared by their Pareto fronts." if any(f is not None for f in fronts) else "")
+        f"{several}"
     )]
     header = ("group", "runs", "best per seed", "median", "mean ± std", "feasible",
               f"evaluations to within {100 * WITHIN:g} % of the group's best", "wall time per run [s]")
