@@ -120,7 +120,7 @@ def _front_pictures(groups: Sequence[Group], fronts: Sequence[GroupFront | None]
     pictures = []
     for k, (names, members) in enumerate(by_goals.items()):
         path = out_dir / (front_figures.FRONTS if k == 0 else front_figures.FRONTS.replace(".png", f"_{k + 1}.png"))
-        pictures.append(Image(front_figures.figure(members, path, objective),
+        pictures.append(Image(front_figures.fronts(members, path, objective),
                               f"Pareto front of each group: {', '.join(names)}"))
     if pictures:
         pictures.append(Image(figures.hypervolume(drawn, out_dir / figures.HYPERVOLUME),
@@ -135,7 +135,7 @@ def _choice_pictures(groups: Sequence[Group], space: SearchSpace, out_dir: Path)
     if not columns or not shown:
         return []
     drawn = [(g.label, [choices.group_shares(g, c, options) for c, options in columns]) for g in shown]
-    return [Image(choices.figure(drawn, out_dir / choices.CHOICES),
+    return [Image(choices.shares_figure(drawn, out_dir / choices.CHOICES),
                   f"Share of each option of {', '.join(c for c, _ in columns)} per generation")]
 
 

@@ -68,7 +68,7 @@ def group_shares(group: Group, column: str, options: tuple[str, ...]) -> Shares:
     return Shares(column, options, ends, counts / np.maximum(totals, 1))
 
 
-def figure(drawn: Sequence[tuple[str, Sequence[Shares]]], path: Path, columns: int = 3) -> Path:
+def shares_figure(drawn: Sequence[tuple[str, Sequence[Shares]]], path: Path, columns: int = 3) -> Path:
     """Stacked shares: one row of panels per choice parameter, one panel per group (``columns`` a row)."""
     from .figures import PALETTE, pyplot
 
