@@ -62,17 +62,24 @@ class RunGains:
         """What the run's best is, from what it optimised: ``joint optimum (CMA + LQR run)``, or
         ``run's best, CMA on control only (physical, decision frozen)``."""
         optimizer = self.optimizer or "its optimiser"
+        # A run that searched the controller type too (controller=any) chose LQR, or it would have no gains.
+        searched_type = self.controller not in ("", "lqr")
+        chosen = f"controller={self.controller}, LQR chosen"
         if self.joint:
-            return f"joint optimum ({optimizer} + {self.controller.upper() or 'LQR'} run)"
+            return f"joint optimum ({optimizer} run with {chosen})" if searched_type else \
+                f"joint optimum ({optimizer} + LQR run)"
         frozen = ", ".join(s for s in SUBSPACES if s not in self.searched)
-        return f"run's best, {optimizer} on {', '.join(self.searched) or 'nothing'} only ({frozen} frozen)"
+        return (f"run's best, {optimizer} on {', '.join(self.searched) or 'nothing'} only ({frozen} frozen"
+                f"{'; ' + chosen if searched_type else ''})")
 
 
 def _find(document: Any, names: tuple[str, ...]) -> dict[str, float]:
-    """The first mapping, searched depth first, that holds every one of ``names``."""
+    """The first mapping, searched depth first, that holds every one of ``names``: as such, or as the
+    sub-parameters of a conditional's ``lqr`` option (``controller_type.lqr.q1`` of ``controller=any``)."""
     if isinstance(document, Mapping):
-        if all(name in document for name in names):
-            return {name: float(document[name]) for name in names}
+        keys = {name: [k for k in document if k == name or str(k).endswith(f".lqr.{name}")] for name in names}
+        if all(keys.values()):
+            return {name: float(document[found[0]]) for name, found in keys.items()}
         for value in document.values():
             found = _find(value, names)
             if found:
@@ -92,7 +99,7 @@ def read_run_gains(run: Path) -> RunGains:
         raise ConfigError(f"--gains-from: cannot read {best_path}: {str(error).splitlines()[0]}") from None
     if not gains:
         raise ConfigError(f"--gains-from: {best_path} holds no LQR gains ({', '.join(GAINS)}); "
-                          "give a run made with controller=lqr")
+                          "give a run made with controller=lqr (or controller=any whose best chose LQR)")
     config_path = best_path.parent / "config.yaml"
     config = (yaml.safe_load(config_path.read_text()) if config_path.is_file() else None) or {}
     freeze = (config.get("space") or {}).get("freeze") or []

@@ -13,7 +13,7 @@ import yaml
 from mdopt import ConfigError
 from mdopt_racecar.mincurv import MinCurvSettings, node_derivatives, optimise, qp_step, reference
 from mdopt_racecar.mincurv_command import race_line
-from mdopt_racecar.mincurv_outputs import TUM_HEADER, read_run_gains, table_rows, write_tum_csv
+from mdopt_racecar.mincurv_outputs import GAINS, TUM_HEADER, read_run_gains, table_rows, write_tum_csv
 from mdopt_racecar.raceline import RaceLineLimits
 from mdopt_racecar.speed_profile import FrictionSpeed
 from mdopt_racecar.track import load_track, track_names
@@ -127,6 +127,14 @@ def test_gains_are_read_robustly_and_a_run_without_them_is_one_error(tmp_path):
     (tmp_path / "best.yaml").write_text(yaml.safe_dump({"objective": 70.0, "params": {"control": {"lookahead": 1}}}))
     with pytest.raises(ConfigError, match="holds no LQR gains"):
         read_run_gains(tmp_path)
+    # controller=any: a conditional whose best chose LQR keeps the gains as that option's sub-parameters.
+    values = (2.0, 0.1, 3.0, 0.2, 9.0)
+    chosen = {"controller_type": "lqr", **{f"controller_type.lqr.{g}": v for g, v in zip(GAINS, values)}}
+    (tmp_path / "best.yaml").write_text(yaml.safe_dump({"objective": 61.5, "params": {"control": chosen}}))
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump({"optimizer": {"name": "CMA"}, "controller": {"name": "any"}}))
+    gains = read_run_gains(tmp_path)
+    assert gains.gains == dict(zip(GAINS, values))
+    assert gains.label() == "joint optimum (CMA run with controller=any, LQR chosen)"
 
 
 @pytest.mark.e2e  # the mdopt command in subprocesses
