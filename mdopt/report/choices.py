@@ -46,13 +46,16 @@ def choice_columns(space: SearchSpace, configs: Sequence[Mapping[str, Any]]) -> 
             options = getattr(parameter, "choices", None)
             if options is not None and parameter.subspace.value not in frozen:
                 # history.csv writes an option as its text, a boolean in lower case
-                found.append((parameter.columns()[0], tuple(str(o).lower() for o in options)))
+                found.append((parameter.columns()[0], tuple(str(o).lower() if isinstance(o, bool) else str(o)
+                                                            for o in options)))
     return found
 
 
 def group_shares(group: Group, column: str, options: tuple[str, ...]) -> Shares:
-    """Each generation's share of each option over the group's runs, cut to its shortest run."""
+    """Each generation's share of each option over the group's runs, cut to its shortest run (the options'
+    texts matched without regard to case, as the report reads a choice elsewhere)."""
     runs = group.runs
+    wanted = [o.lower() for o in options]
     length = min(len(np.unique(r.history.generation)) for r in runs)
     counts = np.zeros((len(options), length))
     totals = np.zeros(length)
@@ -62,7 +65,7 @@ def group_shares(group: Group, column: str, options: tuple[str, ...]) -> Shares:
         for g, generation in enumerate(np.unique(generations)[:length]):
             members = cells[generations == generation]
             totals[g] += members.size
-            counts[:, g] += [np.count_nonzero(members == o) for o in options]
+            counts[:, g] += [np.count_nonzero(members == o) for o in wanted]
     first = runs[0].history.generation
     ends = np.array([np.flatnonzero(first == g)[-1] + 1 for g in np.unique(first)[:length]], dtype=float)
     return Shares(column, options, ends, counts / np.maximum(totals, 1))
