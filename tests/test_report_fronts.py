@@ -1,6 +1,7 @@
 """``mdopt report`` on runs with several objectives (uav_stub, in-process) and with choice parameters
-(the quadratic test system): the fronts, the hypervolume per generation, the shares of each option,
-and Ctrl-C on a report started with SIGINT ignored (a CLI subprocess)."""
+(the quadratic test system, and uav_stub's conditional position loop): the fronts, the hypervolume
+per generation, the shares of each option, and Ctrl-C on a report started with SIGINT ignored (a CLI
+subprocess)."""
 
 from __future__ import annotations
 
@@ -110,6 +111,21 @@ def test_the_share_of_each_option_per_generation(make_config, tmp_path):
     frozen = read_run_dir(tmp_path / "sweep" / "0").config | {"space": {"freeze": ["control"]}}
     assert [c for c, _ in choice_columns(Setups().setup(frozen).space, [frozen])] == ["mode"]
     assert choice_columns(Setups().setup(frozen).space, [frozen, cma.runs[0].config])[1] == ("flag", ("true", "false"))
+
+
+def test_the_shares_cover_a_conditional_parameters_chosen_option(tmp_path):
+    """uav_stub's ``uav_position=choice``: a conditional whose chosen option is a plain column of history.csv."""
+    for seed in (0, 1):
+        uav(tmp_path / "sweep" / str(seed), "uav_position=choice", f"seed={seed}")
+    done = report([str(tmp_path / "sweep")], tmp_path / "out")
+    (group,) = done.groups
+    space = Setups().setup(group.runs[0].config).space
+    assert ("position_loop", ("pd", "damped")) in choice_columns(space, [group.runs[0].config])
+    from mdopt.report.choices import group_shares
+
+    shares = group_shares(group, "position_loop", ("pd", "damped"))
+    assert np.allclose(shares.shares.sum(axis=0), 1.0)
+    assert (tmp_path / "out" / "choice_shares.png").stat().st_size > 20_000
 
 
 @pytest.mark.e2e
