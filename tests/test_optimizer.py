@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from mdopt import ConfigError, Float, SearchSpace
+from mdopt import Choice, ConfigError, Float, SearchSpace
 from mdopt.optimizers.base import OptimizerSpec
 from mdopt.optimizers.nevergrad_backend import NevergradOptimizer, parametrization
 
@@ -153,3 +153,22 @@ def test_nevergrad_is_capped_below_the_next_minor_version_and_the_installed_one_
     assert any(spec.operator == "<" for spec in requirement.specifier), "nevergrad needs an upper bound"
     assert requirement.specifier.contains(version("nevergrad"))
     assert not requirement.specifier.contains("1.1.0")
+
+
+@pytest.mark.parametrize("name", ["RandomSearch", "OnePlusOne", "CMA"])
+def test_a_choice_is_searched_over_all_its_options(name):
+    # As one coordinate of the unit box, a choice was sampled around its initial option with a
+    # sixth of the box as the step: RandomSearch drew the third option of three never in 160.
+    space = SearchSpace([Float("x", "control", -1.0, 1.0), Choice("mode", "control", ("a", "b", "c"))])
+    optimizer = NevergradOptimizer(OptimizerSpec("nevergrad", name), space, 240, 8, 0)
+    drawn, best = [], (math.inf, None)
+    for _ in range(10):
+        proposals = [optimizer.ask() for _ in range(8)]
+        for proposal in proposals:
+            mode = proposal.params["mode"]
+            loss = {"a": 2.0, "b": 1.0, "c": 0.0}[mode] + proposal.params["x"] ** 2
+            drawn.append(mode)
+            best = min(best, (loss, mode))
+            optimizer.tell(proposal, loss)
+    assert all(drawn.count(mode) >= 10 for mode in "abc"), drawn
+    assert best[1] == "c"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mdopt import Choice, Float, FloatVector, Integer, SearchSpace, SpaceError, Subspace
-from mdopt.optimizers.nevergrad_backend import parametrization
+from mdopt.optimizers.nevergrad_space import parametrization, unit_point
 from mdopt.parameters import parameter_from_table
 
 
@@ -66,7 +66,7 @@ def test_space_encodes_decodes_and_maps_to_the_unit_box():
     assert space.dimension == 6
     sampler = parametrization(space, 3)
     for _ in range(20):
-        params = space.decode(sampler.sample().value)
+        params = space.decode(unit_point(space, sampler.sample()))
         assert 3.0 <= params["mass"] <= 4.0
         assert np.all(np.abs(params["line"]) <= 0.5)
         unit = space.unit(params)
@@ -82,7 +82,7 @@ def test_space_encodes_decodes_and_maps_to_the_unit_box():
 def test_same_seed_same_samples_different_seed_different():
     def first_mass(seed: int) -> float:
         space = _space()
-        return space.decode(parametrization(space, seed).sample().value)["mass"]
+        return space.decode(unit_point(space, parametrization(space, seed).sample()))["mass"]
 
     assert first_mass(7) == first_mass(7) != first_mass(8)
 
@@ -102,7 +102,7 @@ def test_freezing_holds_a_subspace_at_its_initial_values():
     space = _space().freeze(["physical", "decision"])
     assert [p.name for p in space.free] == ["gain", "mode"]
     assert space.dimension == 2
-    params = space.decode(parametrization(space, 0).sample().value)
+    params = space.decode(unit_point(space, parametrization(space, 0).sample()))
     assert params["mass"] == 3.5
     assert np.all(params["line"] == 0.0)
     with pytest.raises(SpaceError, match="freezing control, decision, physical leaves no parameter"):
