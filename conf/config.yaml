@@ -19,6 +19,14 @@ objectives: null         # null: the system's objective; or e.g. objectives=[obj
 constraints: null        # bounds on metrics, e.g. constraints.max_abs_beta.upper=0.3
 hypervolume_reference: null  # one value per objective; null: the worst of the first feasible generation
 
+robust:                  # evaluate every candidate in K scenarios of the system's scenario space (docs/robust.md)
+  scenarios: null        # K; null: one nominal evaluation per candidate
+  distributions: {}      # replace a quantity's distribution, e.g. 'robust.distributions.mass_offset={kind:normal,std:0.2}'
+  aggregate: mean        # mean, cvar or worst of the K losses
+  cvar_alpha: 0.25       # cvar: the share of worst scenarios averaged, in (0, 1]
+  min_success: null      # least share of scenarios finished to be feasible; null: at least one
+  resample: generation   # generation (fresh scenarios each generation) or run (one set for the run)
+
 space:
   freeze: []             # subspaces held at their initial values, e.g. space.freeze=[physical,decision]
 

@@ -32,6 +32,7 @@ from .parameters import Choice, Float, FloatVector, Integer, Parameter, Subspace
 from .records import Command, ExecutorKind, OptimizerBackend, TrackerKind
 from .report.records import GroupBest
 from .registry import register_plugin
+from .scenarios import Integers, Normal, OneOf, Quantity, Scenario, ScenarioSpace, Uniform
 from .space import Params, SearchSpace
 from .system import BestResult, Candidate, Evaluator, EvaluatorFactory, Outcome, System, SystemSetup
 from .tracking.base import RunInfo, Tracker
@@ -46,20 +47,23 @@ __all__ = [
     "ConfigError",
     "Constraint",
     "EvaluationError",
-    "FetchError",
     "Evaluator",
     "EvaluatorFactory",
     "Executor",
     "ExecutorKind",
+    "FetchError",
     "Float",
     "FloatVector",
     "GenerationReport",
     "Goals",
     "GroupBest",
     "Integer",
+    "Integers",
     "MdoptError",
     "NetworkError",
+    "Normal",
     "Objective",
+    "OneOf",
     "Optimizer",
     "OptimizerBackend",
     "OptimizerError",
@@ -69,8 +73,11 @@ __all__ = [
     "Params",
     "PluginError",
     "PooledExecutor",
+    "Quantity",
     "ResumeError",
     "RunInfo",
+    "Scenario",
+    "ScenarioSpace",
     "SearchSpace",
     "SpaceError",
     "StorageError",
@@ -79,6 +86,7 @@ __all__ = [
     "SystemSetup",
     "Tracker",
     "TrackerKind",
+    "Uniform",
     "UnknownNameError",
     "__version__",
     "compose_config",

@@ -77,9 +77,9 @@ def split_arguments(argv: Sequence[str]) -> tuple[list[str], list[str]]:
 
 
 def addable(argument: str) -> str:
-    """``constraints.NAME.upper=X`` as Hydra's ``++`` (add or override): the constraints table
-    starts empty, and its keys are metric names no config can list in advance."""
-    return f"++{argument}" if argument.startswith("constraints.") else argument
+    """``constraints.NAME.upper=X`` and ``robust.distributions.NAME=...`` as Hydra's ``++`` (add or
+    override): those tables start empty, and their keys are names no config can list in advance."""
+    return f"++{argument}" if argument.startswith(("constraints.", "robust.distributions.")) else argument
 
 
 # -- validation before Hydra runs -------------------------------------------------------------

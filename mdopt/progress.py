@@ -26,13 +26,16 @@ _BAR = "{desc}{percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remainin
 class Progress(Observer):
     """Shows evaluations done of the budget, elapsed and remaining time, best so far and feasible share.
 
-    ``job`` names the run within a sweep ("job 2/6"); empty for a single run.
+    ``job`` names the run within a sweep ("job 2/6"); empty for a single run. ``scenarios``
+    is the simulations per candidate of a robust run, whose display also counts simulations.
     """
 
-    def __init__(self, budget: int, mode: str = "auto", stream: TextIO | None = None, job: str = "") -> None:
+    def __init__(self, budget: int, mode: str = "auto", stream: TextIO | None = None, job: str = "",
+                 scenarios: int = 1) -> None:
         self.stream = stream or sys.stderr
         self.budget = budget
         self.job = job
+        self.scenarios = scenarios
         self.live = mode == "live" or (mode == "auto" and self.stream.isatty())
         self.enabled = mode != "none"
         self._last = -math.inf
@@ -72,7 +75,8 @@ class Progress(Observer):
 
     def _best_and_share(self, stats: GenerationStats) -> str:
         best = "-" if math.isnan(stats.best) else f"{stats.best:.6g}"
-        return f"best {best}  feasible {self._feasible / max(stats.evaluations, 1):.0%}"
+        simulations = f"  sims {stats.evaluations * self.scenarios}" if self.scenarios > 1 else ""
+        return f"best {best}  feasible {self._feasible / max(stats.evaluations, 1):.0%}{simulations}"
 
     def _show_bar(self, evaluations: int, seconds: float, postfix: Callable[[], str]) -> None:
         """Draw the bar at ``evaluations``, ``seconds`` into this process's loop; ``postfix`` is

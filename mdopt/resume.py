@@ -100,4 +100,9 @@ def checkpoint(run_dir: Path, config: Mapping[str, Any], expected: Mapping[str, 
 
 
 def _what_counts(config: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in config.items() if k not in (*HOW_KEYS, "hydra", "resume")}
+    from .robust.settings import RobustSettings
+
+    counted = {k: v for k, v in config.items() if k not in (*HOW_KEYS, "hydra", "resume")}
+    if RobustSettings.from_config(counted.get("robust")) == RobustSettings():
+        counted.pop("robust", None)  # a nominal run's default table, or a run made before the table existed
+    return counted

@@ -19,7 +19,7 @@ import threading
 import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,9 @@ from .pareto_outputs import PARETO_CSV, ParetoWriter, pareto_plot
 from .progress import Progress
 from .registry import registry
 from .resume import CONFIG
+from .robust.fanout import ScenarioExecutor
+from .robust.log import SCENARIOS, ScenarioLog
+from .robust.settings import RobustPlan, plan as robust_plan
 from .settings import RunSettings
 from .space import SearchSpace
 from .stats import GenerationStats
@@ -65,6 +68,8 @@ class Prepared:
     optimizer: Optimizer
     #: The run's objectives and constraints; None for one objective without constraints.
     goals: Goals | None = None
+    #: ``robust.scenarios=K``: the scenarios every candidate is evaluated in; None for a nominal run.
+    robust: RobustPlan | None = None
 
 
 @dataclass(frozen=True)
@@ -80,6 +85,8 @@ class RunResult:
     status: str
     #: Wall time of the generations themselves, without starting workers or the tracker.
     loop_seconds: float
+    #: Simulations per candidate: K in a robust run, else 1.
+    scenarios: int = 1
 
 
 def prepare(config: Mapping[str, Any]) -> Prepared:
@@ -98,6 +105,9 @@ def prepare(config: Mapping[str, Any]) -> Prepared:
         if kind.check is not None:
             kind.check(config[group])  # a cluster or server it names answers, before any run directory exists
     setup = system.setup(config)
+    robust = robust_plan(config, setup.scenarios, system.name, settings.seed)
+    if robust is not None:  # its success rate and each scenario's objective are metrics of every candidate
+        setup = replace(setup, metrics=(*setup.metrics, *robust.metric_names()))
     space = setup.space.freeze(list(settings.freeze)) if settings.freeze else setup.space
     goals = Goals.from_settings(settings, setup.metrics)
     backend.check_objectives(spec.name, len(goals.objectives) if goals is not None else 1)
@@ -107,7 +117,7 @@ def prepare(config: Mapping[str, Any]) -> Prepared:
                           f"[{','.join(goals.names)}] use a backend that takes several: {', '.join(able)}")
     extra = {"goals": goals} if goals is not None and backend.multi_objective else {}
     optimizer = backend.build(spec, space, settings.budget, settings.num_workers, settings.seed, **extra)
-    return Prepared(config, system, setup, space, spec, settings, optimizer, goals)
+    return Prepared(config, system, setup, space, spec, settings, optimizer, goals, robust)
 
 
 def flatten(config: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
@@ -184,6 +194,7 @@ def run(
         tracker_location=tracker.location,
         status=opened.status,
         loop_seconds=opened.loop_seconds,
+        scenarios=opened.prepared.robust.count if opened.prepared.robust else 1,
     )
 
 
@@ -202,6 +213,10 @@ def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path, job: str = "")
 
     tracker = plugins.tracker(cfg["tracking"]["name"]).build(cfg["tracking"], launch_dir)
     executor = plugins.executor(cfg["executor"]["name"]).build(cfg["executor"], settings.num_workers)
+    robust = prepared.robust
+    if robust is not None:
+        own = [m for m in prepared.setup.metrics if m not in robust.metric_names()]
+        executor = ScenarioExecutor(executor, robust, settings.penalty, own)
     atomic_write(run_dir / CONFIG, yaml.safe_dump(public, sort_keys=False).encode())
     goals = prepared.goals
     constrained = [c.name for c in goals.constraints] if goals is not None else []
@@ -216,8 +231,10 @@ def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path, job: str = "")
         if state.best is not None:
             best_writer.write(state.best)
     checkpointer = Checkpointer(run_dir, run_fingerprint, tracker, history, float(settings.checkpoint_interval))
-    observers = [history, best_writer, tracker, Progress(settings.budget, settings.progress, job=job),
-                 checkpointer]
+    progress = Progress(settings.budget, settings.progress, job=job, scenarios=robust.count if robust else 1)
+    observers = [history, best_writer, tracker, progress, checkpointer]
+    if robust is not None:
+        observers.insert(1, ScenarioLog(run_dir / SCENARIOS, robust, state.generation))
     return OpenRun(prepared, run_dir, launch_dir, public, previous, state, tracker, executor, history,
                    best_writer, checkpointer, observers)
 
@@ -353,7 +370,7 @@ def _identity(prepared: Prepared) -> dict[str, Any]:
 
 def _final_outputs(run_dir: Path, prepared: Prepared, state: LoopState) -> list[Path]:
     """Write what is only known at the end, and list every file worth keeping as an artifact."""
-    artifacts = [run_dir / HISTORY, run_dir / CONFIG]
+    artifacts = [run_dir / HISTORY, run_dir / CONFIG] + ([run_dir / SCENARIOS] if prepared.robust else [])
     if state.best is None:
         document = {**_identity(prepared), "objective": None, "feasible": False,
                     "note": f"no feasible candidate in {state.evaluations} evaluations"}
@@ -376,6 +393,8 @@ def _final_outputs(run_dir: Path, prepared: Prepared, state: LoopState) -> list[
 def summary(result: RunResult) -> str:
     """A short human summary: best objective, best parameters by subspace, where the outputs are."""
     lines = [f"mdopt: {result.status.lower()} after {result.evaluations} evaluations in {result.generations} generations"]
+    if result.scenarios > 1:
+        lines[0] += f" ({result.evaluations * result.scenarios} simulations: {result.scenarios} scenarios each)"
     if result.best is None:
         lines.append("  no feasible candidate found")
     else:

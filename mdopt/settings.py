@@ -79,7 +79,8 @@ class RunSettings:
     @classmethod
     def keys(cls) -> frozenset[str]:
         """The top-level keys of a run config that are not a system's own groups."""
-        return frozenset({f.name for f in fields(cls) if f.name != "freeze"} | {"space", *GROUPS})
+        # robust: its own table, read and checked by mdopt.robust.settings.RobustSettings
+        return frozenset({f.name for f in fields(cls) if f.name != "freeze"} | {"space", "robust", *GROUPS})
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> "RunSettings":

@@ -28,12 +28,20 @@ def slug(text: Any) -> str:
     return _UNSAFE.sub("-", str(text)).strip("-")[:_SLUG_LENGTH]
 
 
+def per_candidate(simulations: Any, scenarios: Any) -> int:
+    """The budget (candidates) that spends ``simulations`` at ``scenarios`` per candidate (null: one)."""
+    return max(1, int(simulations) // int(scenarios or 1))
+
+
 def register_resolvers() -> None:
-    """Make ``${mdopt_slug:...}`` available to configs (the sweep's ``subdir`` uses it)."""
+    """Make ``${mdopt_slug:...}`` (the sweep's ``subdir`` uses it) and ``${mdopt_per_candidate:...}``
+    (an experiment comparing runs at the same number of simulations) available to configs."""
     from omegaconf import OmegaConf
 
     if not OmegaConf.has_resolver("mdopt_slug"):
         OmegaConf.register_new_resolver("mdopt_slug", slug)
+    if not OmegaConf.has_resolver("mdopt_per_candidate"):
+        OmegaConf.register_new_resolver("mdopt_per_candidate", per_candidate)
 
 
 def read_sweep(directory: Path) -> dict[str, Any] | None:

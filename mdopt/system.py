@@ -13,6 +13,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
+from .scenarios import Scenario, ScenarioSpace
 from .space import Params, SearchSpace
 
 if TYPE_CHECKING:
@@ -24,13 +25,16 @@ class Candidate:
     """One evaluation to run: its place in the run, its parameters and its own seed.
 
     ``seed`` is derived from the run seed and ``index`` only, so a stochastic evaluator
-    gives the same result whichever worker runs it, and in whichever order.
+    gives the same result whichever worker runs it, and in whichever order. ``scenario`` is
+    set in a robust run (``robust.scenarios=K``): the evaluator applies its values (and draws
+    any noise from ``scenario.seed``, shared by every candidate that sees the scenario).
     """
 
     index: int
     generation: int
     params: Params
     seed: int
+    scenario: Scenario | None = None
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,8 @@ class SystemSetup:
     ``make_evaluator`` must be picklable (a module-level function, a ``functools.partial``
     of one, or an instance of a module-level class): it crosses into worker processes.
     ``metrics`` names every metric an outcome may carry, in the order of the history's columns.
+    ``scenarios``, if given, is what the system can perturb for ``robust.scenarios=K``
+    (:mod:`mdopt.scenarios`); its evaluator then honours ``candidate.scenario``.
     """
 
     space: SearchSpace
@@ -98,6 +104,7 @@ class SystemSetup:
     metrics: tuple[str, ...] = ()
     objective_label: str = "objective"
     artifacts: Callable[["BestResult", str], list[str]] | None = None
+    scenarios: ScenarioSpace | None = None
 
 
 @dataclass(frozen=True)

@@ -17,12 +17,14 @@ import importlib.resources
 import math
 import pickle
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 from .conditional import Conditional
 from .loop import candidate_seed
 from .optimizers.nevergrad_space import parametrization as nevergrad_parametrization
 from .optimizers.nevergrad_space import unit_point
+from .scenarios import ScenarioSpace
 from .space import Params, SearchSpace
 from .system import Candidate, Outcome, System, SystemSetup
 
@@ -131,8 +133,40 @@ def check_system(system: System, config: Mapping[str, Any], evaluations: int = 8
             fresh = twin.evaluate(candidate)
             if not (_same(outcome, again) and _same(outcome, fresh)):
                 problems.append(f"{label}: the same candidate gave different outcomes")
+    problems += _scenario_problems(setup, evaluator, twin, int(config.get("seed", 0)), deterministic)
     if problems:
         raise ConformanceError(f"system {system.name!r} breaks the plugin contract:\n- " + "\n- ".join(problems))
+
+
+def _scenario_problems(setup: SystemSetup, evaluator: Any, twin: Any, seed: int, deterministic: bool) -> list[str]:
+    """How a declared scenario space breaks the contract: its type, its draws, the evaluator's use of them."""
+    space = setup.scenarios
+    if space is None:
+        return []
+    if not isinstance(space, ScenarioSpace):
+        return [f"SystemSetup.scenarios must be an mdopt.ScenarioSpace, got {type(space).__name__}"]
+    problems: list[str] = []
+    try:
+        scenarios = space.draw(3, (seed,))
+        if scenarios != space.draw(3, (seed,)):
+            problems.append("the scenario space drew different scenarios from the same seed")
+    except Exception as error:
+        return [f"the scenario space cannot draw scenarios: {type(error).__name__}: {error}"]
+    base = _candidates(setup, 1, seed)[0]
+    for scenario in scenarios:
+        label = f"scenario {scenario.number} ({', '.join(f'{k}={v!r}' for k, v in scenario.values)})"
+        try:
+            candidate = pickle.loads(pickle.dumps(replace(base, scenario=scenario)))
+            outcome = evaluator.evaluate(candidate)
+        except Exception as error:
+            problems.append(f"{label}: evaluate raised {type(error).__name__}: {error}")
+            continue
+        if not isinstance(outcome, Outcome):
+            problems.append(f"{label}: evaluate returned {type(outcome).__name__}, not an Outcome")
+        elif deterministic and not (_same(outcome, evaluator.evaluate(candidate))
+                                    and _same(outcome, twin.evaluate(candidate))):
+            problems.append(f"{label}: the same candidate in the same scenario gave different outcomes")
+    return problems
 
 
 # -- a trivial system, for testing the core's seams and measuring its overhead ---------------

@@ -32,6 +32,8 @@ class RunSource:
     center: np.ndarray
     #: Its objective, as the run recorded it.
     objective: float
+    #: Its parameters, exactly as ``best.yaml`` holds them (``mdopt evaluate`` re-evaluates these).
+    params: Params | None = None
 
     @property
     def space(self) -> SearchSpace:
@@ -48,8 +50,9 @@ def load_run(run_dir: Path, overrides: Sequence[str] = ()) -> RunSource:
     prepared.optimizer.close()  # a study asks no optimiser
     if best.get("objective") is None or not isinstance(best.get("params"), Mapping):
         raise ConfigError(f"the run in {str(run_dir)!r} found no feasible candidate: there is no optimum to study")
-    center = prepared.space.unit(_params(prepared.space, best["params"]))
-    return RunSource(run_dir, prepared, np.clip(center, 0.0, 1.0), float(best["objective"]))
+    params = _params(prepared.space, best["params"])
+    center = prepared.space.unit(params)
+    return RunSource(run_dir, prepared, np.clip(center, 0.0, 1.0), float(best["objective"]), params)
 
 
 def _read(path: Path) -> dict[str, Any]:
