@@ -68,7 +68,7 @@ def _arc_coordinate(track, j, x, y):
 
 
 @njit(cache=True)
-def rollout_kernel(p, q, prof, path, track, ctrl, max_steps, laps, states, inputs):
+def rollout_kernel(p, q, prof, path, track, ctrl, max_steps, laps, states, inputs, start, noise):
     """Run one closed-loop evaluation; returns (status, total_time, lap_times, progress,
     steps, max_abs_beta, max_lat_accel, mean_speed).
 
@@ -77,7 +77,9 @@ def rollout_kernel(p, q, prof, path, track, ctrl, max_steps, laps, states, input
     (``SimProfile.as_array``), ``path`` a ``PathView``, ``track`` a ``TrackView`` and
     ``ctrl`` the controller's ``KernelInputs``. It records when ``states`` has rows: then
     it fills ``states`` (max_steps+1, 7; the drift model's wheel speeds are not kept) and
-    ``inputs`` (max_steps, 4) row by row.
+    ``inputs`` (max_steps, 4) row by row. ``start`` is the start pose's offset from the race
+    line's first point, [lateral (left positive), heading]; ``noise`` (empty, or one value a
+    step) is added to every steering command (a scenario's actuator noise).
     """
     record = states.shape[0] > 0
     integrator = int(prof[PROF_INTEGRATOR])
@@ -99,8 +101,12 @@ def rollout_kernel(p, q, prof, path, track, ctrl, max_steps, laps, states, input
     path_rows, path_inv_ds, path_chord = path
     kind, params, gains, gain_dv, lead = ctrl  # lead: where it measures from, ahead of the centre of gravity
 
-    x, y, delta, v = path_rows[P_X, 0], path_rows[P_Y, 0], 0.0, 0.0
-    psi, yaw_rate, beta = wrap_yaw(path_rows[P_PSI, 0]), 0.0, 0.0
+    psi0 = path_rows[P_PSI, 0]
+    x = path_rows[P_X, 0] - start[0] * math.sin(psi0)
+    y = path_rows[P_Y, 0] + start[0] * math.cos(psi0)
+    delta, v = 0.0, 0.0
+    psi, yaw_rate, beta = wrap_yaw(psi0 + start[1]), 0.0, 0.0
+    noisy = noise.shape[0] > 0
     omega_f, omega_r = 0.0, 0.0  # the drift model's wheel speeds
     i_path = nearest_full(path_rows, x + lead * math.cos(psi), y + lead * math.sin(psi))
     memory = np.zeros(2)  # for a controller that remembers the previous step (the paper's LQR)
@@ -129,6 +135,8 @@ def rollout_kernel(p, q, prof, path, track, ctrl, max_steps, laps, states, input
     while steps < max_steps:
         steer_cmd, speed_cmd, i_path = controller_step(kind, params, gains, gain_dv, path_rows, path_inv_ds, path_chord,
                                                        i_path, x, y, psi, v, yaw_rate, beta, lf, wb, dt, memory)
+        if noisy:
+            steer_cmd += noise[steps]
         if delay > 0:  # ring buffer: answers the command of `delay` steps ago, 0 until full
             applied = delay_buf[head]
             delay_buf[head] = steer_cmd
@@ -183,6 +191,9 @@ def rollout_kernel(p, q, prof, path, track, ctrl, max_steps, laps, states, input
     fraction = 1.0 if status == FINISHED else min(max(progress / (laps * clength), 0.0), 1.0)
     mean_speed = sum_v / steps if steps > 0 else 0.0
     return status, total_time, lap_times, fraction, steps, max_beta, max_lat, mean_speed
+
+
+_NO_NOISE = np.zeros(0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -265,11 +276,14 @@ class Rollout:
 
     def run(self, path: RacePath, controller: ControllerConfig,
             vehicle: VehicleParams | None = None, *, record: bool = False,
-            drift: DriftParams | None = None) -> RolloutResult:
+            drift: DriftParams | None = None, start: tuple[float, float] = (0.0, 0.0),
+            noise: np.ndarray | None = None) -> RolloutResult:
         """Drive ``laps`` laps of the path (a RaceLine, say) with ``controller`` on ``vehicle`` (default car).
 
         With the profile's ``std`` model, ``drift`` gives the wheels and tyres (default: the
         F1TENTH set for ``vehicle``, its tyres carrying the vehicle's mu and stiffnesses).
+        ``start`` offsets the start pose (lateral metres, heading radians) and ``noise`` (at
+        least ``max_steps`` values, radians) is added to the steering commands: a scenario's.
         """
         if not isinstance(path, RacePath):
             raise ConfigError(f"path must be a RacePath (a RaceLine is one), got {type(path).__name__}")
@@ -290,7 +304,8 @@ class Rollout:
         states = np.zeros((rows + 1 if record else 0, 7))
         inputs = np.zeros((rows, 4))
         out = rollout_kernel(vehicle.as_array(), q, self.profile.as_array(), path.view, self.track.view, ctrl,
-                             self.max_steps, self.laps, states, inputs)
+                             self.max_steps, self.laps, states, inputs, np.asarray(start, dtype=float),
+                             _NO_NOISE if noise is None else np.asarray(noise, dtype=float))
         status, total, lap_times, fraction, steps, max_beta, max_lat, mean_speed = out
         trajectory = None
         if record:

@@ -38,6 +38,8 @@ from .raceline_file import initial_offsets
 from .rollout import Rollout, RolloutResult, check_length
 from .speed_profile import EDGES, WINDOW_UNITS, CurvatureSpeed, FrictionSpeed, SpeedParams
 from .track_source import TrackSource
+from .scenario import apply, check_tracks, scenario_space
+from .track import Track
 from .vehicle import VehicleParams
 
 #: The car's wheelbase, lf + lr, which the paper's code holds fixed while lf moves.
@@ -199,15 +201,34 @@ class RacecarEvaluator:
                                laps=settings.laps)
         self.limits = RaceLineLimits(margin=settings.line_margin)
         self.construction = settings.raceline.construction_on(self.track)
+        # A robust run's other tracks and steering delays, built when a scenario first needs them.
+        self._tracks: dict[str, tuple[Track, Construction]] = {}
+        self._rollouts: dict[tuple[str, int], Rollout] = {}
 
     def penalty(self, progress: float) -> float | None:
         if self.settings.penalty == "flat":
             return None
         return self.settings.time_limit * (2.0 - progress)
 
-    def race_line(self, params: Any) -> RaceLine:
-        return RaceLine.build(self.track, np.asarray(params["offsets"]), speed=speed_for(self.settings, params),
-                              construction=self.construction)
+    def race_line(self, params: Any, track: Track | None = None, construction: Construction | None = None) -> RaceLine:
+        return RaceLine.build(track or self.track, np.asarray(params["offsets"]), speed=speed_for(self.settings, params),
+                              construction=construction or self.construction)
+
+    def _course(self, name: str) -> tuple[Track, Construction]:
+        """A scenario's track with the run's construction on it (the run's own, or another loaded once)."""
+        if name == self.settings.track.name:
+            return self.track, self.construction
+        if name not in self._tracks:
+            track = TrackSource(name).load()
+            self._tracks[name] = (track, self.settings.raceline.construction_on(track))
+        return self._tracks[name]
+
+    def _rollout(self, track: Track, profile: SimProfile) -> Rollout:
+        key = (track.name, profile.steer_delay_steps)
+        if key not in self._rollouts:
+            self._rollouts[key] = Rollout(track, profile=profile, time_limit=self.settings.time_limit,
+                                          laps=self.settings.laps)
+        return self._rollouts[key]
 
     def replay(self, params: Any) -> tuple[RaceLine, RolloutResult]:
         """Simulate ``params`` again, recording the whole trajectory."""
@@ -218,12 +239,22 @@ class RacecarEvaluator:
         params = candidate.params
         if self.settings.speed_kind == "friction" and params["v_min"] > params["v_max"]:
             return Outcome.infeasible("v_min above v_max", penalty=self.penalty(0.0), metrics=_nan_metrics())
-        line = self.race_line(params)
+        scenario = candidate.scenario
+        if scenario is None:
+            rollout, line = self.rollout, self.race_line(params)
+        else:
+            applied = apply(scenario, vehicle_for(params), self.rollout.profile, self.rollout.max_steps)
+            track, construction = self._course(applied.track)
+            rollout, line = self._rollout(track, applied.profile), self.race_line(params, track, construction)
         invalid = line.validate(self.limits)
         if invalid:
             return Outcome.infeasible(f"invalid race line: {invalid}", penalty=self.penalty(0.0),
                                       metrics=_nan_metrics())
-        result = self.rollout.run(line, controller_for(self.settings, params), vehicle_for(params))
+        if scenario is None:
+            result = rollout.run(line, controller_for(self.settings, params), vehicle_for(params))
+        else:
+            result = rollout.run(line, controller_for(self.settings, params), applied.vehicle, start=applied.start,
+                                 noise=applied.noise)
         metrics = metrics_of(result)
         if result.finished and result.total_time is not None:
             return Outcome(result.total_time, metrics=metrics)
@@ -245,6 +276,7 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
     config["system"]["control_points"] = count
     settings = replace(settings, raceline=replace(settings.raceline, control_points=count))
     construction = settings.raceline.construction_on(track)  # checked here, not first in a worker
+    check_tracks(config, settings.track.name)
     table = dict(config["system"].get("params") or {})
     if "offsets" in table:
         table["offsets"] = _offsets_entry(dict(table["offsets"]), settings, construction)
@@ -260,6 +292,7 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
         metrics=METRICS,
         objective_label=f"time for {settings.laps} laps [s]",
         artifacts=lambda best, run_dir: best_artifacts(settings, best.candidate.params, run_dir),
+        scenarios=scenario_space(settings.track.name),
     )
 
 

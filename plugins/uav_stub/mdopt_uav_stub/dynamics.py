@@ -78,20 +78,21 @@ def hover_state(x: float, z: float, body: Body) -> np.ndarray:
 
 
 @njit(cache=True)
-def accelerations(state: np.ndarray, body: Body) -> tuple[float, float, float]:
-    """``(ddx, ddz, ddtheta)`` of the rigid body at ``state``."""
+def accelerations(state: np.ndarray, body: Body, wind: float = 0.0) -> tuple[float, float, float]:
+    """``(ddx, ddz, ddtheta)`` of the rigid body at ``state``, in a horizontal ``wind`` [m/s]
+    (drag acts on the velocity relative to the air)."""
     thrust = state[T_LEFT] + state[T_RIGHT]
     theta = state[THETA]
-    ddx = (thrust * math.sin(theta) - body.drag * state[VX]) / body.mass
+    ddx = (thrust * math.sin(theta) - body.drag * (state[VX] - wind)) / body.mass
     ddz = (thrust * math.cos(theta) - body.drag * state[VZ]) / body.mass - body.gravity
     ddtheta = body.arm * (state[T_LEFT] - state[T_RIGHT]) / body.inertia
     return ddx, ddz, ddtheta
 
 
 @njit(cache=True)
-def step(state: np.ndarray, cmd_left: float, cmd_right: float, body: Body, dt: float) -> None:
+def step(state: np.ndarray, cmd_left: float, cmd_right: float, body: Body, dt: float, wind: float = 0.0) -> None:
     """Advance ``state`` in place by ``dt`` (semi-implicit Euler; exact rotor lag)."""
-    ddx, ddz, ddtheta = accelerations(state, body)
+    ddx, ddz, ddtheta = accelerations(state, body, wind)
     state[VX] += ddx * dt
     state[VZ] += ddz * dt
     state[OMEGA] += ddtheta * dt

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
-from mdopt import Candidate, Outcome, Params
+from mdopt import Candidate, Normal, OneOf, Outcome, Params, Quantity, ScenarioSpace, Uniform
 
 from .controller import Autopilot
-from .flight import Ending, Flight, fly
+from .flight import Disturbance, Ending, Flight, fly
 from .settings import POSITION_LOOP, UavSettings
 from .vehicle import Airframe
 
@@ -52,7 +52,8 @@ class UavEvaluator:
     def evaluate(self, candidate: Candidate) -> Outcome:
         airframe = self.airframe(candidate.params)
         settings = self.settings
-        flight = fly(airframe.body(), self.autopilot(candidate.params), settings.course, settings.limits)
+        flight = fly(airframe.body(), self.autopilot(candidate.params), settings.course, settings.limits,
+                     disturbance_of(candidate))
         metrics = {
             "waypoints_reached": float(flight.waypoints_reached),
             "flight_time": flight.time,
@@ -84,3 +85,23 @@ class UavEvaluator:
             return None
         waypoints = len(self.settings.course.waypoints)
         return self.settings.limits.time_limit * (2.0 - flight.progress / waypoints)
+
+
+def scenario_space() -> ScenarioSpace:
+    """What the world may do to a flight, for ``robust.scenarios=K``: defaults a light breeze and a
+    small payload would give (override any with ``robust.distributions.NAME``)."""
+    return ScenarioSpace((
+        Quantity("mass_offset", Uniform(0.0, 0.2), "payload unknown to the autopilot", "kg"),
+        Quantity("wind_gust", Normal(0.0, 2.0), "horizontal wind while the gust blows", "m/s"),
+        Quantity("gust_start", Uniform(0.0, 10.0), "when the gust starts", "s"),
+        Quantity("gust_duration", OneOf((2.0,)), "how long it blows", "s"),
+    ))
+
+
+def disturbance_of(candidate: Candidate) -> Disturbance:
+    """The candidate's scenario as a flight's disturbance; none for a nominal evaluation."""
+    scenario = candidate.scenario
+    if scenario is None:
+        return Disturbance()
+    return Disturbance(float(scenario["mass_offset"]), float(scenario["wind_gust"]), float(scenario["gust_start"]),
+                       float(scenario["gust_duration"]))

@@ -58,8 +58,22 @@ class Flight:
     path_length: float  # m, distance flown
 
 
-def fly(body: Body, pilot: Autopilot, course: Course, limits: Limits) -> Flight:
-    """Fly ``course`` from a hover at its start point."""
+@dataclass(frozen=True)
+class Disturbance:
+    """What the world does to a flight: an unplanned payload, and a horizontal gust over a time window."""
+
+    payload: float = 0.0  # kg on the airframe, unknown to the autopilot
+    gust: float = 0.0  # m/s, horizontal wind while the gust blows
+    gust_start: float = 0.0  # s
+    gust_duration: float = 0.0  # s
+
+
+def fly(body: Body, pilot: Autopilot, course: Course, limits: Limits,
+        disturbance: Disturbance = Disturbance()) -> Flight:
+    """Fly ``course`` from a hover at its start point; the autopilot knows ``body``, the air and the
+    payload of ``disturbance`` act on the vehicle only."""
+    plant = body._replace(mass=body.mass + disturbance.payload)
+    gust = np.array([disturbance.gust, disturbance.gust_start, disturbance.gust_start + disturbance.gust_duration])
     status, time, reached, progress, max_tilt, max_speed, energy, path = _fly(
         hover_state(course.start[0], course.start[1], body),
         course.waypoint_array(),
@@ -68,6 +82,8 @@ def fly(body: Body, pilot: Autopilot, course: Course, limits: Limits) -> Flight:
         course.x_max,
         course.z_max,
         body,
+        plant,
+        gust,
         pilot,
         limits.dt,
         limits.time_limit,
@@ -86,6 +102,8 @@ def _fly(
     x_max: float,
     z_max: float,
     body: Body,
+    plant: Body,
+    gust: np.ndarray,
     pilot: Autopilot,
     dt: float,
     time_limit: float,
@@ -104,7 +122,8 @@ def _fly(
         left, right = rotor_commands(state, waypoints[target, 0], waypoints[target, 1], pilot, body)
         x_before = state[X]
         z_before = state[Z]
-        step(state, left, right, body, dt)
+        t = i * dt
+        step(state, left, right, plant, dt, gust[0] if gust[1] <= t < gust[2] else 0.0)
         energy += rotor_power(state, body) * dt
         path += math.hypot(state[X] - x_before, state[Z] - z_before)
         max_tilt = max(max_tilt, abs(state[THETA]))

@@ -18,7 +18,7 @@ NAME = "uav_stub"
 def setup(config: Mapping[str, Any]) -> SystemSetup:
     """Build the search space and the evaluator factory from the run's ``system`` section."""
     # Imported here, not at the top: they pull in numba, and loading plugins must stay fast.
-    from .evaluator import METRICS, UavEvaluator
+    from .evaluator import METRICS, UavEvaluator, scenario_space
     from .settings import UavSettings, check_space
 
     section = config.get("system")
@@ -37,6 +37,7 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
         make_evaluator=functools.partial(UavEvaluator, settings),
         metrics=METRICS,
         objective_label="course time [s]",
+        scenarios=scenario_space(),
     )
 
 
