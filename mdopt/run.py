@@ -215,8 +215,7 @@ def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path, job: str = "")
     executor = plugins.executor(cfg["executor"]["name"]).build(cfg["executor"], settings.num_workers)
     robust = prepared.robust
     if robust is not None:
-        own = [m for m in prepared.setup.metrics if m not in robust.metric_names()]
-        executor = ScenarioExecutor(executor, robust, settings.penalty, own)
+        executor = ScenarioExecutor(executor, robust, settings.penalty, prepared.setup.metrics)
     atomic_write(run_dir / CONFIG, yaml.safe_dump(public, sort_keys=False).encode())
     goals = prepared.goals
     constrained = [c.name for c in goals.constraints] if goals is not None else []

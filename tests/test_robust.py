@@ -189,3 +189,16 @@ def test_same_history_and_scenarios_on_ray(tmp_path):
     ray = start(tmp_path, *ROBUST, "executor=ray", "executor.num_cpus=2", name="ray")
     assert without_times(serial) == without_times(ray)
     assert (serial / "scenarios.csv").read_text() == (ray / "scenarios.csv").read_text()
+
+
+def test_the_robust_spielberg_experiment_compares_runs_at_the_same_number_of_simulations():
+    from hydra import initialize_config_module
+
+    from mdopt.cli import _compose, _jobs, register_search_path
+
+    register_search_path()
+    with initialize_config_module(config_module="mdopt.conf", version_base="1.3"):
+        jobs = [_compose(job) for job in _jobs(["+experiment=robust_spielberg"], multirun=True)]
+    shown = [(c["robust"]["scenarios"], c["budget"], c["robust"]["min_success"], c["track"]["name"]) for c in jobs]
+    assert shown == [(None, 7680, 0.9, "spielberg"), (8, 960, 0.9, "spielberg"), (16, 480, 0.9, "spielberg")]
+    assert {(c["robust"]["scenarios"] or 1) * c["budget"] for c in jobs} == {7680}

@@ -1,7 +1,7 @@
 # @package _global_
 # Nominal against robust optimisation on Spielberg at the same number of simulations (docs/robust.md):
-# the nominal run evaluates each candidate once; the robust one in K=8 scenarios of the race
-# car's scenario space, told their mean loss, feasible only if at least 90 % of them finish.
+# the nominal run evaluates each candidate once; the robust ones in K=8 and K=16 scenarios of the
+# race car's scenario space, told their mean loss, feasible only if at least 90 % of them finish.
 # `mdopt -m +experiment=robust_spielberg`, then `mdopt evaluate RUN_DIR --scenarios 100` on each best.
 # Not in the paper: its own verdict was that its optimum crashes under the slightest noise.
 defaults:
@@ -21,7 +21,7 @@ tracking:
 experiment:
   name: robust_spielberg
   objective: time for two laps [s]
-  simulations: 7680        # each run's simulations: 7680 candidates nominal, 960 robust
+  simulations: 7680        # each run's simulations: 7680 candidates nominal, 960 at K=8, 480 at K=16
   paper: []
 
 hydra:
@@ -29,5 +29,5 @@ hydra:
     dir: multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      robust.scenarios: null,8
+      robust.scenarios: null,8,16
       seed: 0

@@ -25,7 +25,8 @@ class ScenarioExecutor(Executor):
         self.inner = inner
         self.plan = plan
         self.penalty = penalty
-        self.metrics = tuple(metrics)  # the system's own, averaged over the scenarios
+        # the system's own metrics, averaged over the scenarios; the plan's own are made by combine
+        self.metrics = tuple(m for m in metrics if m not in plan.metric_names())
         self.parallelism = inner.parallelism
         self.simulations = 0
         self._pending = 0
