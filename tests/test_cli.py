@@ -116,7 +116,7 @@ def test_an_unknown_plugin_in_mdopt_plugins_gives_one_line(tmp_path):
     done = mdopt(tmp_path, "system=uav_stub", MDOPT_PLUGINS="uav_stub,typo")
     assert done.returncode == 2 and done.stderr.strip().splitlines() == [
         "mdopt: error: unknown plugin 'typo' in MDOPT_PLUGINS; "
-        "installed plugins: backends, racecar, report, sensitivity, uav_stub"
+        "installed plugins: backends, evaluate, racecar, report, sensitivity, uav_stub"
     ]
 
 
