@@ -270,6 +270,8 @@ def help_text() -> str:
         "settings: budget=N num_workers=N seed=N penalty=X space.freeze=[physical,decision,control]",
         "          objectives=[objective,METRIC,METRIC:maximize] constraints.METRIC.upper=X constraints.METRIC.lower=X",
         "          system.params.NAME.lower=X system.params.NAME.upper=X system.params.NAME.init=X",
+        "          robust.scenarios=K robust.aggregate=mean|cvar|worst robust.min_success=X "
+        "robust.distributions.NAME=... (docs/robust.md)",
         "Hydra's own flags work too: --cfg job (show the composed config), --hydra-help, -m.",
         "resume= loads RUN_DIR/checkpoint.pkl, a pickle: resume only runs you trust.",
     ]

@@ -202,3 +202,16 @@ def test_the_robust_spielberg_experiment_compares_runs_at_the_same_number_of_sim
     shown = [(c["robust"]["scenarios"], c["budget"], c["robust"]["min_success"], c["track"]["name"]) for c in jobs]
     assert shown == [(None, 7680, 0.9, "spielberg"), (8, 960, 0.9, "spielberg"), (16, 480, 0.9, "spielberg")]
     assert {(c["robust"]["scenarios"] or 1) * c["budget"] for c in jobs} == {7680}
+
+
+def test_check_system_checks_a_declared_scenario_space(make_config):
+    from dataclasses import replace
+
+    from mdopt.testing import ConformanceError, check_system, quadratic_system
+
+    base = quadratic_system("quadratic")
+    space = ScenarioSpace((Quantity("a", Normal(0.0, 1.0)),))
+    check_system(replace(base, setup=lambda c: replace(base.setup(c), scenarios=space)), make_config())
+    broken = replace(base, setup=lambda c: replace(base.setup(c), scenarios=("a",)))
+    with pytest.raises(ConformanceError, match="SystemSetup.scenarios must be an mdopt.ScenarioSpace, got tuple"):
+        check_system(broken, make_config())

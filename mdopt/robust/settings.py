@@ -73,7 +73,8 @@ class RobustSettings:
         if unknown:
             raise ConfigError(f"unknown setting robust.{unknown[0]}; robust has: {', '.join(sorted(known))}")
         values = dict(table)
-        values["distributions"] = dict(values.get("distributions") or {})
+        given = values.get("distributions") or {}
+        values["distributions"] = dict(given) if isinstance(given, Mapping) else given  # checked below
         return cls(**values)
 
     def aggregate_of(self, losses: Sequence[float]) -> float:
