@@ -20,11 +20,12 @@ from .errors import (
     StorageError,
     UnknownNameError,
 )
-from .cli import compose_config
+from .cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE, compose_config
 from .conditional import Conditional
 from .executors.base import Executor
 from .executors.inflight import PooledExecutor
 from .hookspecs import hookimpl
+from .interrupts import interruptible
 from .loop import GenerationReport
 from .objectives import Constraint, Goals, Objective
 from .optimizers.base import Optimizer, OptimizerSpec
@@ -39,6 +40,9 @@ from .tracking.base import RunInfo, Tracker
 from .version import __version__
 
 __all__ = [
+    "EXIT_FAILED",
+    "EXIT_INTERRUPTED",
+    "EXIT_USAGE",
     "BestResult",
     "Candidate",
     "Choice",
@@ -91,5 +95,6 @@ __all__ = [
     "__version__",
     "compose_config",
     "hookimpl",
+    "interruptible",
     "register_plugin",
 ]

@@ -20,9 +20,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from mdopt import ConfigError, MdoptError, compose_config
-from mdopt.cli import EXIT_INTERRUPTED, EXIT_USAGE
-from mdopt.interrupts import interruptible
+from mdopt import EXIT_INTERRUPTED, EXIT_USAGE, ConfigError, MdoptError, compose_config, interruptible
 
 from .mincurv import MinCurvResult, MinCurvSettings, QPStep, optimise
 from .mincurv_outputs import CSV, GAINS, PICTURE, YAML, RunGains, draw, lap_time, read_run_gains, table_rows
