@@ -9,7 +9,8 @@ The stages of ``RacecarEvaluator.evaluate`` are timed in place, each function wr
 a stopwatch while the evaluator runs as usual: the line's geometry (the construction's
 ``geometry``), the speed profile, the packing of the path for the kernels (the
 ``RacePath`` checks and rows, made once when ``RaceLine.build`` makes the line, which is
-a ``RacePath``), the rest of ``RaceLine.build``, ``RaceLine.validate``, the rollout kernel,
+a ``RacePath``), the rest of ``RaceLine.build``, ``RaceLine.validate``, the rollout kernel
+(the one ``rollout.kernel_for`` gives),
 and what remains of ``evaluate`` (the controller, the car, the outcome). The preparation
 is everything but the rollout kernel; the target is at most 0.15 of the kernel's time.
 
@@ -71,7 +72,7 @@ class Stopwatch:
             (RaceLine, "build", classmethod(self.wrap("build", RaceLine.build.__func__))),
             (RaceLine, "validate", self.wrap("validate", RaceLine.validate)),
             (RacePath, "__post_init__", self.wrap("packing", RacePath.__post_init__)),  # RaceLine's calls it
-            (rollout, "rollout_kernel", self.wrap("kernel", rollout.rollout_kernel)),
+            (rollout, "kernel_for", lambda step, made=rollout.kernel_for: self.wrap("kernel", made(step))),
         ]
         saved = [(owner, name, owner.__dict__[name]) for owner, name, _ in patches]
         try:

@@ -9,7 +9,7 @@ import pytest
 import scipy.linalg
 
 from mdopt.errors import ConfigError
-from mdopt_racecar.controllers import PaperLQR, PaperStanley, RacePath, Stanley
+from mdopt_racecar.controllers import LQR, PaperLQR, PaperStanley, RacePath, Stanley
 from mdopt_racecar.controllers.paper import front_errors, paper_lqr_gain, paper_lqr_step, paper_stanley_step
 from mdopt_racecar.controllers.stanley import stanley_step
 
@@ -105,4 +105,4 @@ def test_paper_controller_parameters_are_checked():
     with pytest.raises(ConfigError, match="PaperLQR.iterations must be an integer >= 1, got 0"):
         PaperLQR(iterations=0)
     assert PaperLQR().params_array().tolist() == [1.0, 0.0, 1.0, 0.0, 1.0, 50.0, 1e-3]
-    assert Stanley().ID != PaperStanley.ID
+    assert PaperStanley.step is not Stanley.step and PaperLQR.step is not LQR.step

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from mdopt.errors import ConfigError
+from mdopt.errors import ConfigError, PluginError
 from mdopt_racecar.actuation import SimProfile
 from mdopt_racecar.controllers import LQR, PurePursuit, RacePath, Stanley
-from mdopt_racecar.rollout import Rollout, RolloutResult, simulate_lap
+from mdopt_racecar.controllers.pure_pursuit import pure_pursuit_step
+from mdopt_racecar.rollout import Rollout, RolloutResult, kernel_for, simulate_lap
 from mdopt_racecar.track import Track
 from mdopt_racecar.vehicle import VehicleParams
 
@@ -89,6 +93,39 @@ def test_each_controller_drives_two_laps(controller, clockwise: bool) -> None:
     assert result.steps == math.ceil(result.total_time / 0.01 - 1e-9)
     assert result.lap_times[1] < result.lap_times[0]  # the first starts from rest
     assert 3.0 < result.mean_speed < 4.0 and result.max_abs_beta < 0.1 and result.max_lat_accel < 8.0
+
+
+_CACHED = """
+import json, numpy as np
+from mdopt_racecar.controllers import PaperLQR, PurePursuit
+from mdopt_racecar.raceline import RaceLine
+from mdopt_racecar.rollout import Rollout, kernel_for
+from mdopt_racecar.speed_profile import CurvatureSpeed
+from mdopt_racecar.track import Track
+track = Track.named("spielberg")
+line = RaceLine.build(track, np.zeros(20), speed=CurvatureSpeed(v_min=1.5, v_max=6.0))
+stats = {}
+for controller in (PurePursuit(), PaperLQR()):
+    assert Rollout(track, time_limit=1.0).run(line, controller).status == "timeout"
+    kernel = kernel_for(type(controller).step)
+    stats[type(controller).__name__] = [sum(kernel.stats.cache_hits.values()), sum(kernel.stats.cache_misses.values())]
+print(json.dumps(stats))
+"""
+
+
+def test_a_second_process_loads_each_rollout_kernel_from_numba_s_cache() -> None:
+    """The kernels close over their controller's step, and numba keys such a closure on its cells."""
+    def counts() -> dict[str, list[int]]:
+        done = subprocess.run([sys.executable, "-c", _CACHED], capture_output=True, text=True, timeout=300, check=True)
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    counts()  # compiles and saves them if the cache does not have them yet
+    assert counts() == {"PurePursuit": [1, 0], "PaperLQR": [1, 0]}  # [hits, misses]: loaded, not compiled
+
+
+def test_a_step_compiled_with_njit_is_refused() -> None:
+    with pytest.raises(PluginError, match="pure_pursuit_step: a controller's step must be a numba register_jitable"):
+        kernel_for(pure_pursuit_step)
 
 
 def test_paper2021_profile_drives_two_laps_too() -> None:

@@ -23,8 +23,8 @@ TRACKS = ("spielberg", "silverstone", "monza")
 def test_the_controller_table_and_the_config_group_list_the_same_controllers():
     group = Path(mdopt_racecar.conf.__file__).parent / "controller"
     assert sorted(p.stem for p in group.glob("*.yaml")) == sorted([*CONTROLLERS, ANY])  # any: each candidate's
-    ids = [config.ID for kind in CONTROLLERS.values() for config in kind.variants.values()]
-    assert len(set(ids)) == len(ids), f"two configurations share a kernel id: {ids}"
+    steps = [config.step for kind in CONTROLLERS.values() for config in kind.variants.values()]
+    assert len(set(steps)) == len(steps), f"two configurations share a step kernel: {steps}"  # one inherited it
     for name, kind in CONTROLLERS.items():
         config = compose_config(f"controller={name}")
         group_config = config["controller"]

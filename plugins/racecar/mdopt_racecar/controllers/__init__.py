@@ -1,7 +1,7 @@
 """Path-following controllers: each turns the car's state into [steering angle, speed] commands.
 
 Each module holds one controller's numba step kernel and its frozen configuration;
-:mod:`.table` lists them and dispatches the rollout to a kernel by the configuration's ``ID``.
+:mod:`.table` lists them; each configuration names the step kernel the rollout calls.
 """
 
 from ._config import ControllerConfig, KernelInputs

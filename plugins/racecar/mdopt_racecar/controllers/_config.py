@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from numbers import Real
 from typing import TYPE_CHECKING, ClassVar, NamedTuple
@@ -16,10 +17,18 @@ if TYPE_CHECKING:
     from ..vehicle import VehicleParams
 
 
-class KernelInputs(NamedTuple):
-    """A controller as the rollout kernel takes it: its id, parameters, gain table and lead."""
+#: A controller's step as the rollout calls it, every step: ``(params, gains, gain_dv, path,
+#: inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf, wheelbase, dt, memory) ->
+#: (steer_cmd, speed_cmd, nearest path index)``, with the fields of its KernelInputs, the
+#: PathView's arrays and the car's state; ``memory`` is the rollout's scratch (2,) for a
+#: controller that remembers the previous step. A ``numba.extending.register_jitable``
+#: function, so that the rollout made for it can be cached (see rollout.kernel_for).
+StepKernel = Callable[..., tuple[float, float, int]]
 
-    controller_id: int
+
+class KernelInputs(NamedTuple):
+    """A controller as the rollout kernel takes it: its parameters, gain table and lead."""
+
     params: np.ndarray  # float64, the controller's own layout
     gains: np.ndarray  # (n, 4) float64 gain table over speed; a (1, 4) dummy if unused
     gain_dv: float  # speed step of the gain table rows, m/s
@@ -28,9 +37,12 @@ class KernelInputs(NamedTuple):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Base of the controller configurations; ``ID`` selects the kernel inside the rollout."""
+    """Base of the controller configurations; ``step`` is the kernel the rollout calls.
 
-    ID: ClassVar[int] = -1
+    A subclass sets ``step = staticmethod(its_rollout_step)`` (a :data:`StepKernel`).
+    """
+
+    step: ClassVar[StepKernel]
 
     def params_array(self) -> np.ndarray:
         """The parameters as the controller's kernel reads them."""
@@ -42,7 +54,7 @@ class ControllerConfig:
 
     def kernel_inputs(self, vehicle: VehicleParams, profile: SimProfile) -> KernelInputs:
         """Everything the rollout kernel needs for this controller on this car and profile."""
-        return KernelInputs(self.ID, self.params_array(), np.zeros((1, 4)), 1.0, self.lead(vehicle))
+        return KernelInputs(self.params_array(), np.zeros((1, 4)), 1.0, self.lead(vehicle))
 
 
 def check_positive(config: object, name: str, *, allow_zero: bool = False) -> None:

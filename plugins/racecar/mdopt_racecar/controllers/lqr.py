@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from mdopt import ConfigError
 
@@ -185,6 +186,13 @@ def lqr_step(path, inv_spacing, i_prev, x, y, psi, v, yaw_rate, beta, wheelbase,
     return steer, path[P_V, i], i
 
 
+@register_jitable
+def rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
+                 wheelbase, dt, memory):
+    """LQR as the rollout calls it (a StepKernel): it reads the gain table, not ``params``."""
+    return lqr_step(path, inv_spacing, i_path, x, y, psi, v, yaw_rate, beta, wheelbase, gains, gain_dv)
+
+
 @dataclass(frozen=True)
 class LQR(ControllerConfig):
     """LQR with state weights Q = diag(q1..q4) on [e, e_dot, theta_e, theta_e_dot] and input weight r."""
@@ -195,7 +203,7 @@ class LQR(ControllerConfig):
     q4: float = 0.0
     r: float = 1.0
 
-    ID: ClassVar[int] = 2
+    step = staticmethod(rollout_step)
 
     def __post_init__(self) -> None:
         # q1 > 0 makes (Q, A) detectable, so the DARE has a stabilising solution.
@@ -217,4 +225,4 @@ class LQR(ControllerConfig):
 
     def kernel_inputs(self, vehicle: VehicleParams, profile: SimProfile) -> KernelInputs:
         table = self.gains(vehicle.wheelbase, profile.dt, vehicle.v_max)
-        return KernelInputs(self.ID, self.params_array(), table, GAIN_DV, self.lead(vehicle))
+        return KernelInputs(self.params_array(), table, GAIN_DV, self.lead(vehicle))

@@ -24,10 +24,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from mdopt import ConfigError
 
@@ -151,13 +152,28 @@ def paper_lqr_step(path, inv_spacing, i_prev, x, y, psi, v, wheelbase, dt, q, r,
     return feedback + path[P_KAPPA, seg] * wheelbase, path[P_V, seg], i
 
 
+@register_jitable
+def stanley_rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
+                         wheelbase, dt, memory):
+    """The paper's Stanley as the rollout calls it (a StepKernel): ``params`` is [k]."""
+    return paper_stanley_step(path, inv_spacing, i_path, x, y, psi, v, wheelbase, params[0])
+
+
+@register_jitable
+def lqr_rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
+                     wheelbase, dt, memory):
+    """The paper's LQR as the rollout calls it (a StepKernel): ``params`` is PaperLQR.params_array."""
+    return paper_lqr_step(path, inv_spacing, i_path, x, y, psi, v, wheelbase, dt, params[:4], params[4],
+                          int(params[5]), params[6], memory)
+
+
 @dataclass(frozen=True)
 class PaperStanley(ControllerConfig):
     """The paper's Stanley with cross-track gain ``k`` [1/s]."""
 
     k: float
 
-    ID: ClassVar[int] = 3
+    step = staticmethod(stanley_rollout_step)
 
     def __post_init__(self) -> None:
         check_positive(self, "k", allow_zero=True)
@@ -176,7 +192,7 @@ class PaperLQR(LQR):
     iterations: int = ITERATIONS
     tolerance: float = TOLERANCE
 
-    ID: ClassVar[int] = 4
+    step = staticmethod(lqr_rollout_step)
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from ._config import ControllerConfig, check_positive
 from ._path import P_V, P_X, P_Y, nearest_local
@@ -63,13 +63,20 @@ def pure_pursuit_step(path, inv_spacing, max_chord, i_prev, x, y, psi, wheelbase
     return math.atan(2.0 * wheelbase * y_goal / dist2), path[P_V, i], i
 
 
+@register_jitable
+def rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
+                 wheelbase, dt, memory):
+    """Pure pursuit as the rollout calls it (a StepKernel): ``params`` is [lookahead]."""
+    return pure_pursuit_step(path, inv_spacing, max_chord, i_path, x, y, psi, wheelbase, params[0])
+
+
 @dataclass(frozen=True)
 class PurePursuit(ControllerConfig):
     """Pure pursuit with a fixed lookahead distance [m]; speed from the profile at the nearest point."""
 
     lookahead: float = 1.5
 
-    ID: ClassVar[int] = 0
+    step = staticmethod(rollout_step)
 
     def __post_init__(self) -> None:
         check_positive(self, "lookahead")

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from ._config import ControllerConfig, check_positive
 from ._path import P_COS, P_PSI, P_SIN, P_V, P_X, P_Y, nearest_local, wrap_angle
@@ -35,6 +36,13 @@ def stanley_step(path, inv_spacing, i_prev, x, y, psi, v, lf, gain, softening):
     return steer, path[P_V, i], i
 
 
+@register_jitable
+def rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
+                 wheelbase, dt, memory):
+    """Stanley as the rollout calls it (a StepKernel): ``params`` is [k, softening]."""
+    return stanley_step(path, inv_spacing, i_path, x, y, psi, v, lf, params[0], params[1])
+
+
 @dataclass(frozen=True)
 class Stanley(ControllerConfig):
     """Stanley with cross-track gain ``k`` [1/s] and low-speed ``softening`` [m/s]."""
@@ -42,7 +50,7 @@ class Stanley(ControllerConfig):
     k: float = 2.0
     softening: float = 1.0
 
-    ID: ClassVar[int] = 1
+    step = staticmethod(rollout_step)
 
     def __post_init__(self) -> None:
         check_positive(self, "k", allow_zero=True)

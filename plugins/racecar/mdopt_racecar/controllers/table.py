@@ -1,10 +1,10 @@
-"""The controllers a run can choose (:data:`CONTROLLERS`), and the kernel dispatch over their ids.
+"""The controllers a run can choose (:data:`CONTROLLERS`).
 
 Each row names a ``controller=NAME`` option of the config group ``conf/controller/``: the
 parameters it searches, its configuration for each ``controller.variant`` and the other
-``controller.*`` settings that configuration takes. The rollout knows no controller: it
-asks :func:`controller_step` for each step's commands, by the configuration's ``ID`` (a
-compile-time constant of each branch; numba's cache needs the branches written out).
+``controller.*`` settings that configuration takes. Each configuration names its step
+kernel (``ControllerConfig.step``); the rollout knows no controller: it is made for the
+step of the configuration it is given (``rollout.kernel_for``).
 """
 
 from __future__ import annotations
@@ -13,15 +13,14 @@ from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, fields
 from typing import Any
 
-from numba import njit
 
 from mdopt import ConfigError
 
 from ._config import ControllerConfig
-from .lqr import LQR, lqr_step
-from .paper import PaperLQR, PaperStanley, paper_lqr_step, paper_stanley_step
-from .pure_pursuit import PurePursuit, pure_pursuit_step
-from .stanley import Stanley, stanley_step
+from .lqr import LQR
+from .paper import PaperLQR, PaperStanley
+from .pure_pursuit import PurePursuit
+from .stanley import Stanley
 
 #: The values of ``controller.variant``: mdopt's own controller, or the paper's code's.
 VARIANTS = ("mdopt", "paper")
@@ -71,33 +70,10 @@ class ControllerKind:
 
 
 #: Every controller, by its config group option. Adding one: its module (configuration and
-#: step kernel), a row here, a branch in controller_step below, and conf/controller/NAME.yaml.
+#: step kernel), a row here and conf/controller/NAME.yaml.
 CONTROLLERS: dict[str, ControllerKind] = {kind.name: kind for kind in (
     ControllerKind("pure_pursuit", ("lookahead",), {"mdopt": PurePursuit}),
     ControllerKind("stanley", ("k",), {"mdopt": Stanley, "paper": PaperStanley}, options=("softening",)),
     ControllerKind("lqr", ("q1", "q2", "q3", "q4", "r"), {"mdopt": LQR, "paper": PaperLQR}),
 )}
 CONFIG_TYPES = tuple(config for kind in CONTROLLERS.values() for config in kind.variants.values())
-
-PURE_PURSUIT_ID, STANLEY_ID, LQR_ID = PurePursuit.ID, Stanley.ID, LQR.ID
-PAPER_STANLEY_ID, PAPER_LQR_ID = PaperStanley.ID, PaperLQR.ID
-
-
-@njit(cache=True, inline="always")
-def controller_step(kind, params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta,
-                    lf, wheelbase, dt, memory):
-    """(steer_cmd, speed_cmd, nearest index) of the controller ``kind`` with the fields of its
-    KernelInputs, on the packed path with its PathView's spacing and longest chord; ``memory``
-    is the rollout's scratch for controllers that remember the previous step. It takes the
-    arrays, not the tuples, which the rollout unpacks before its loop."""
-    if kind == PURE_PURSUIT_ID:
-        return pure_pursuit_step(path, inv_spacing, max_chord, i_path, x, y, psi, wheelbase, params[0])
-    if kind == STANLEY_ID:
-        return stanley_step(path, inv_spacing, i_path, x, y, psi, v, lf, params[0], params[1])
-    if kind == LQR_ID:
-        return lqr_step(path, inv_spacing, i_path, x, y, psi, v, yaw_rate, beta, wheelbase, gains,
-                        gain_dv)
-    if kind == PAPER_STANLEY_ID:
-        return paper_stanley_step(path, inv_spacing, i_path, x, y, psi, v, wheelbase, params[0])
-    return paper_lqr_step(path, inv_spacing, i_path, x, y, psi, v, wheelbase, dt, params[:4], params[4],
-                          int(params[5]), params[6], memory)
