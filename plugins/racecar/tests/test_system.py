@@ -12,7 +12,7 @@ import pytest
 from mdopt import Candidate, SpaceError
 from mdopt.testing import check_system
 from mdopt_racecar.controllers.table import CONTROLLERS, VARIANTS
-from mdopt_racecar.models import MODELS
+from mdopt_racecar.models import DEFAULT_MODEL, MODELS
 from mdopt_racecar.plugin import RACECAR
 from mdopt_racecar.system import ANY, RacecarEvaluator, RacecarSettings, controller_for, setup
 from racecar_support import compose_config
@@ -50,7 +50,8 @@ def test_conformance():
     check_system(RACECAR, compose_config(), evaluations=6)
 
 
-@pytest.mark.parametrize("model", MODELS)
+# The default model's laps are test_raceline_robust.py's, from the initial candidate.
+@pytest.mark.parametrize("model", [model for model in MODELS if model != DEFAULT_MODEL])
 @pytest.mark.parametrize("track", TRACKS)
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_each_controller_drives_each_track_for_two_laps_on_the_centerline(track, controller, model):
