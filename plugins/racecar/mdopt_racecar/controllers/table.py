@@ -13,7 +13,6 @@ from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, fields
 from typing import Any
 
-
 from mdopt import ConfigError
 
 from ._config import ControllerConfig
