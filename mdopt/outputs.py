@@ -2,10 +2,9 @@
 
 ``history.csv`` gets one row per evaluation, appended after every generation in one
 write, and cut back to whole rows if that write fails (a full disk). The rows are formatted
-and written by a thread of the head, while the loop goes on with the next generation: a
-Python float's shortest text costs about 0.4 µs, a quarter of the head's own work per
-race-car evaluation, and the head mostly waits for its workers, which leaves the thread the
-time. A crash of the process loses at most the generation in flight and the one being
+(:mod:`mdopt.csvtext`, the bytes ``csv`` writes, its floats in bulk) and written by a thread
+of the head, while the loop goes on with the next generation: the head mostly waits for its
+workers, which leaves the thread the time. A crash of the process loses at most the generation in flight and the one being
 written (``sync`` waits for the thread and makes the rows durable against power loss too;
 checkpoints call it, so the history always holds the checkpoint's rows). ``best.yaml`` is replaced atomically
 (write, then rename) when the best candidate has improved, at most once per checkpoint interval
@@ -16,7 +15,6 @@ and at the end.
 from __future__ import annotations
 
 import csv
-import io
 import math
 import os
 import itertools
@@ -29,6 +27,7 @@ from typing import Any, BinaryIO
 
 import yaml
 
+from .csvtext import csv_bytes
 from .errors import StorageError
 from .loop import Evaluation, GenerationReport, LoopState, Observer
 from .space import SearchSpace
@@ -60,12 +59,6 @@ def atomic_write(path: Path, data: bytes) -> None:
         temporary.unlink(missing_ok=True)
 
 
-def _csv(rows: Iterable[Sequence[Any]]) -> bytes:
-    text = io.StringIO()
-    csv.writer(text).writerows(rows)
-    return text.getvalue().encode("utf-8")
-
-
 def _flag(value: bool) -> str:
     return "true" if value else "false"
 
@@ -92,7 +85,7 @@ class HistoryWriter(Observer):
             + [f"violation.{name}" for name in constraints]
         )
         kept = self._existing_rows(keep) if keep else []
-        start = _csv([self.columns, *kept])
+        start = csv_bytes([self.columns, *kept])
         atomic_write(path, start)  # the kept rows stay if this fails (a full disk)
         try:
             # Unbuffered: each generation's rows go down in one write, so none is half kept in a buffer.
@@ -132,7 +125,7 @@ class HistoryWriter(Observer):
 
     def _append(self, rows: Iterable[Sequence[Any]]) -> None:
         """Append whole rows; on a failure (a full disk) cut the file back to the rows before them."""
-        data = memoryview(_csv(rows))
+        data = memoryview(csv_bytes(rows))
         try:
             written = 0
             while written < len(data):

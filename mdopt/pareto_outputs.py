@@ -20,7 +20,8 @@ import yaml
 
 from .loop import Evaluation, GenerationReport, LoopState, Observer
 from .objectives import Goals
-from .outputs import BEST, HISTORY, SafeDumper, _csv, atomic_write, best_document
+from .csvtext import csv_bytes
+from .outputs import BEST, HISTORY, SafeDumper, atomic_write, best_document
 from .pareto import Front, non_dominated
 from .space import SearchSpace
 
@@ -63,7 +64,7 @@ class ParetoWriter(Observer):
         header = ["member", "generation", "index", "candidate_seed", *self.goals.names, *self.space.columns()]
         rows = [[k, m.candidate.generation, m.candidate.index, m.candidate.seed, *m.values,
                  *self.space.row(m.candidate.params)] for k, m in enumerate(members)]
-        atomic_write(self.run_dir / PARETO_CSV, _csv([header, *rows]))
+        atomic_write(self.run_dir / PARETO_CSV, csv_bytes([header, *rows]))
         document = best_document(self.space, state.best, self.extra) if state.best is not None else dict(self.extra)
         document["pareto"] = [member_document(self.space, self.goals, k, m) for k, m in enumerate(members)]
         atomic_write(self.run_dir / BEST, yaml.dump(document, Dumper=SafeDumper, sort_keys=False).encode())
