@@ -23,7 +23,12 @@ import numpy as np
 import mdopt
 
 NAME = "CMA"
-SIGMA0 = 0.25  # the initial step in the unit box: x0 +- 3 sigma0 covers the box, as cma advises
+
+# The initial step in the unit box, about Nevergrad's CMA's on a bounded box (mdopt's
+# optimizer=cma, the paper's: 0.040 of the box from 18 dimensions up, 0.079 below; see
+# docs/results.md). cma's own advice, x0 +- 3 sigma0 over the box (0.25), left the race car
+# at 86 s for two laps where Nevergrad's CMA reaches 62 s; 0.025 and 0.05 reach about 65 s.
+SIGMA0 = 0.05
 
 
 class SeededNormal:

@@ -64,7 +64,7 @@ def test_a_pickled_strategy_carries_on_as_the_uninterrupted_one(space, drive):
 
 
 def test_cma_converges_on_the_bowl(drive):
-    rows = drive(_pycma(BOX, num_workers=8, popsize=8), 60, 8)
+    rows = drive(_pycma(BOX, num_workers=8, popsize=8), 90, 8)  # from the corner, in steps of 0.05 of the box
     assert np.allclose(np.mean(rows[-8:], axis=0), -2.5, atol=0.1)  # 0.25 of [-5, 5]
 
 
