@@ -95,8 +95,11 @@ class PooledExecutor(Executor):
         if not self._started():
             raise EvaluationError(f"the {self.label} executor was not started")
         self._flight.add(candidate)
-        self._collect(block=False)  # free the workers that have finished meanwhile
         self._dispatch()
+        if self._flight.waiting:  # every worker holds DEPTH: free those that have finished meanwhile
+            # (only then: a look at every worker's pipe costs more than the send, 30 us at 32 workers)
+            self._collect(block=False)
+            self._dispatch()
 
     def results(self) -> Iterator[Outcome]:
         return self._flight.outcomes(self._progress)

@@ -51,7 +51,7 @@ def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> No
         return
 
 
-@dataclass
+@dataclass(eq=False)  # a worker is itself, not its fields: found in lists by identity, cheaply
 class _Worker:
     process: Any
     connection: Connection
@@ -173,10 +173,11 @@ class LocalExecutor(PooledExecutor):
         watched = [w for w in self._workers if w.tickets or not w.ready]
         if not watched:
             return
-        handles: list[Any] = [w.connection for w in watched] + [w.process.sentinel for w in watched]
-        for handle in wait(handles, timeout=self._wait_timeout() if block else 0.0):
-            worker = next((w for w in watched if handle in (w.connection, w.process.sentinel)), None)
-            if worker is None or worker not in self._workers:
+        owner: dict[Any, _Worker] = {w.connection: w for w in watched}
+        owner.update((w.process.sentinel, w) for w in watched)
+        for handle in wait(list(owner), timeout=self._wait_timeout() if block else 0.0):
+            worker = owner[handle]
+            if worker not in self._workers:
                 continue  # already replaced during this round
             self._receive(worker)
         self._sweep_timeouts()

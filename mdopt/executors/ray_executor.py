@@ -234,8 +234,10 @@ class RayExecutor(PooledExecutor):
         starting = {ref: position for position, ref in self._starting.items()}
         if not running and not starting:
             return
-        timeout = self._wait_timeout() if block else 0.0
-        ready, _ = ray.wait([*running, *starting], num_returns=1, timeout=timeout)
+        refs = [*running, *starting]
+        # Blocking, until the first is in; else every one that is in, in one call, not one a call.
+        ready, _ = ray.wait(refs, num_returns=1, timeout=self._wait_timeout()) if block else ray.wait(
+            refs, num_returns=len(refs), timeout=0.0)
         for ref in ready:
             if ref in starting:
                 del self._starting[starting[ref]]
