@@ -11,10 +11,12 @@ the repeats; the ratio is the median of the per-repeat ratios.
 
 With ``--head``, it measures instead the head's time per evaluation (ask, tell, decoding,
 statistics, history row, best.yaml, checkpoints) per backend in the race car's 106 dimensions,
-with batches of 24 (``--num-workers``): the loop's time less the evaluations' own (their
-``wall_time``), per evaluation. Beside each backend, its library's bare ask/tell loop over the
-same box (where there is one here: Nevergrad's and cma's), measured in the same repeats: the
-floor the head cannot go below.
+with batches of 24 (``--num-workers``): the process's CPU time over the loop (every thread: the
+history's writer too) less the evaluations' own CPU time, per evaluation; the CPU clock, since
+on a shared machine the wall clock mostly measures the waiting for a core. Beside each
+backend, its library's bare ask/tell loop over the same box (where there is one here:
+Nevergrad's and cma's), in CPU time too, measured in the same repeats: the floor the head
+cannot go below.
 
     python benchmarks/bench_loop.py --head [--budget 2400] [--repeats 3] [--num-workers 24] [--backends pycma:CMA ...]
 """
@@ -35,8 +37,9 @@ from mdopt import hookimpl, register_plugin
 from mdopt.optimizers.nevergrad_backend import PAPER_SIX
 from mdopt.optimizers.nevergrad_cma import speed_up
 from mdopt.outputs import HISTORY
-from mdopt.run import RunResult, run
-from mdopt.testing import quadratic_system
+from mdopt.run import RunResult, close_run, drive, open_run, prepare, run
+from mdopt.system import Candidate, Outcome
+from mdopt.testing import QuadraticEvaluator, quadratic_system
 from mdopt.threads import one_native_thread
 
 PARAMS = {f"x{i}": {"subspace": ("physical", "decision", "control")[i % 3], "lower": -1.0, "upper": 1.0}
@@ -46,22 +49,40 @@ RACECAR_PARAMS = {**PARAMS, "line": {"subspace": "decision", "size": 100, "lower
 HEAD_BACKENDS = ["nevergrad:CMA", "pycma:CMA", "optuna:CmaEsSampler", "optuna:TPESampler"]
 
 
+class _TimedQuadratic(QuadraticEvaluator):
+    """The quadratic, adding up the CPU time of its evaluations (the serial executor runs them in this thread)."""
+
+    cpu = 0.0
+
+    def evaluate(self, candidate: Candidate) -> Outcome:
+        start = time.thread_time()
+        try:
+            return super().evaluate(candidate)
+        finally:
+            _TimedQuadratic.cpu += time.thread_time() - start
+
+
 class _Plugin:
     @hookimpl
     def register_systems(self, register):
         register(quadratic_system("quadratic"))
+        register(quadratic_system("timed", _TimedQuadratic()))
 
 
-def mdopt_run(budget: int, optimizer: str, tracking: str, workdir: Path, num_workers: int,
-              backend: str = "nevergrad", params: dict = PARAMS) -> RunResult:
-    config = {
-        "system": {"name": "quadratic", "params": params},
+def config_of(budget: int, optimizer: str, tracking: str, num_workers: int, backend: str = "nevergrad",
+              params: dict = PARAMS, system: str = "quadratic") -> dict:
+    return {
+        "system": {"name": system, "params": params},
         "optimizer": {"backend": backend, "name": optimizer, "popsize": None, "options": {}},
         "executor": {"name": "serial"},
         "tracking": {"name": tracking, "uri": None, "experiment": "bench"},
         "budget": budget, "num_workers": num_workers, "seed": 0, "penalty": 99999.0, "max_failure_rate": 0.5,
         "progress": "none", "space": {"freeze": []},
     }
+
+
+def mdopt_run(budget: int, optimizer: str, tracking: str, workdir: Path, num_workers: int) -> RunResult:
+    config = config_of(budget, optimizer, tracking, num_workers)
     return run(config, Path(tempfile.mkdtemp(dir=workdir)), launch_dir=workdir)
 
 
@@ -70,11 +91,16 @@ def mdopt_rate(budget: int, optimizer: str, tracking: str, workdir: Path, num_wo
 
 
 def head_seconds(budget: int, backend: str, name: str, workdir: Path, num_workers: int) -> float:
-    """The head's own time per evaluation: the loop's, less what the evaluations took."""
-    result = mdopt_run(budget, name, "none", workdir, num_workers, backend, RACECAR_PARAMS)
-    with open(result.run_dir / HISTORY, newline="") as handle:
-        evaluating = sum(float(row["wall_time"]) for row in csv.DictReader(handle))
-    return (result.loop_seconds - evaluating) / budget
+    """The head's own CPU time per evaluation: the process's over the loop, less the evaluations'."""
+    config = config_of(budget, name, "none", num_workers, backend, RACECAR_PARAMS, system="timed")
+    opened = open_run(prepare(config), Path(tempfile.mkdtemp(dir=workdir)), workdir)
+    try:
+        evaluating, start = _TimedQuadratic.cpu, time.process_time()
+        drive(opened)  # its last checkpoint waits for the history's thread to write every row
+        head = time.process_time() - start - (_TimedQuadratic.cpu - evaluating)
+    finally:
+        close_run(opened)
+    return head / budget
 
 
 def bare_seconds(budget: int, backend: str, num_workers: int) -> float | None:
@@ -86,22 +112,23 @@ def bare_seconds(budget: int, backend: str, num_workers: int) -> float | None:
         opt = ng.optimizers.registry["CMA"](parametrization=parametrization, budget=budget, num_workers=num_workers)
         opt.tell(opt.ask(), 1.0)
         speed_up(opt)  # as mdopt's backend does: the same numbers, without a helper rebuilt per call
-        start = time.perf_counter()
+        start = time.process_time()
         for _ in range(budget // num_workers):
             asked = [opt.ask() for _ in range(num_workers)]
             for candidate in asked:
                 opt.tell(candidate, float(np.sum((candidate.value - 0.375) ** 2)))
     elif backend == "pycma":
         import cma
+        from mdopt_backends.pycma_backend import SIGMA0  # the backend's default step
 
-        es = cma.CMAEvolutionStrategy(x0, 0.25, {"bounds": [0.0, 1.0], "verbose": -9, "popsize": num_workers, "seed": 1})
-        start = time.perf_counter()
+        es = cma.CMAEvolutionStrategy(x0, SIGMA0, {"bounds": [0.0, 1.0], "verbose": -9, "popsize": num_workers, "seed": 1})
+        start = time.process_time()
         for _ in range(budget // num_workers):
             asked = es.ask()
             es.tell(asked, [float(np.sum((x - 0.375) ** 2)) for x in asked])
     else:
         return None
-    return (time.perf_counter() - start) / budget
+    return (time.process_time() - start) / budget
 
 
 def nevergrad_rate(budget: int, optimizer: str, num_workers: int) -> float:
@@ -119,7 +146,7 @@ def nevergrad_rate(budget: int, optimizer: str, num_workers: int) -> float:
 
 def head_costs(budget: int, repeats: int, num_workers: int, backends: list[str], workdir: Path) -> None:
     """Milliseconds of head time per evaluation, per ``backend:name``, in the race car's 106 dimensions."""
-    print(f"head time per evaluation: 106 dimensions, budget {budget}, batch {num_workers}, median of {repeats}")
+    print(f"head CPU time per evaluation: 106 dimensions, budget {budget}, batch {num_workers}, median of {repeats}")
     head: dict[str, list[float]] = {both: [] for both in backends}
     bare: dict[str, list[float]] = {both: [] for both in backends}
     with one_native_thread():  # as the head runs its loop (mdopt/run.py), the bare loops too

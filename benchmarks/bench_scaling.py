@@ -1,7 +1,7 @@
 """How many workers one head feeds: a cluster emulated on this machine by evaluations that sleep.
 
 Each evaluation sleeps for the race car's evaluation time (measured first, in this run: the
-median of a few Spielberg pure-pursuit evaluations on one core; or ``--eval-ms``), so a
+median CPU time of a few Spielberg pure-pursuit evaluations on one core; or ``--eval-ms``), so a
 worker costs next to no CPU and 64 of them fit on 2 cores. The evaluator is
 ``mdopt.testing.QuadraticEvaluator`` with ``sleep_seconds``, registered as the system
 ``sleeping`` over the race car's 106 dimensions, and runs through the normal path: a real
@@ -13,7 +13,8 @@ checkpoints.
 Measured between the end of the first generation and the end of the last (so without
 starting the workers): the throughput in evaluations per second against the ideal, workers /
 evaluation time, and the head's CPU share (the head process's CPU time, all its threads, over
-the same wall time; 1.0 is a whole core, where the head saturates). Beside it, as the
+the same wall time; 1.0 is a whole core, where the head saturates) and its CPU time per
+evaluation. Beside it, as the
 baseline measured in the same repeat, the machine's own ceiling: the same number of bare
 processes (``multiprocessing``, or Ray actors) that each sleep for the evaluation time when
 sent a message and answer, fed one message each per round by a head that does nothing else;
@@ -41,21 +42,27 @@ from mdopt.loop import LoopState, Observer, candidate_seed
 from mdopt.run import close_run, drive, open_run, prepare
 from mdopt.system import Candidate
 from mdopt.testing import QuadraticEvaluator, quadratic_system
+from mdopt.threads import one_native_thread
 
 TARGET = 0.8  # of the ideal throughput, at 32 workers, with pycma, on both executors
 
 
 def racecar_seconds(count: int = 15) -> float:
-    """The median wall time of one race-car evaluation (Spielberg, pure pursuit), after a warm-up."""
+    """The median CPU time of one race-car evaluation (Spielberg, pure pursuit), after a warm-up.
+
+    The thread's CPU time, not the wall clock: on a shared machine the wall clock adds the
+    time the evaluation waited for a core, which a worker with a core of its own does not.
+    """
     config = compose_config(["system=racecar", "track=spielberg", "controller=pure_pursuit", "seed=0"])
     prepared = prepare(config)
     evaluator = prepared.setup.make_evaluator()
     params = prepared.space.initial()
     times = []
-    for index in range(count + 2):
-        start = time.perf_counter()
-        evaluator.evaluate(Candidate(index, 0, params, candidate_seed(0, index)))
-        times.append(time.perf_counter() - start)
+    with one_native_thread():  # as a worker evaluates
+        for index in range(count + 2):
+            start = time.thread_time()
+            evaluator.evaluate(Candidate(index, 0, params, candidate_seed(0, index)))
+            times.append(time.thread_time() - start)
     return statistics.median(times[2:])  # the first ones fill numba's and the caches
 
 
@@ -73,8 +80,10 @@ class _Clock(Observer):
             self.marks.append(mark)
 
 
-def measure(backend: str, name: str, executor: str, workers: int, generations: int, workdir: Path) -> tuple[float, float]:
-    """Evaluations per second and the head's CPU share, over every generation but the first."""
+def measure(
+    backend: str, name: str, executor: str, workers: int, generations: int, workdir: Path,
+) -> tuple[float, float, float]:
+    """Evaluations per second, the head's CPU share and its CPU time per evaluation, over every generation but the first."""
     executors = {"local": {"name": "local", "processes": workers}, "ray": {"name": "ray", "num_cpus": workers}}
     config = {
         "system": {"name": "sleeping", "params": RACECAR_PARAMS},
@@ -92,7 +101,7 @@ def measure(backend: str, name: str, executor: str, workers: int, generations: i
     finally:
         close_run(opened)
     (wall0, cpu0, done0), (wall1, cpu1, done1) = clock.marks
-    return (done1 - done0) / (wall1 - wall0), (cpu1 - cpu0) / (wall1 - wall0)
+    return (done1 - done0) / (wall1 - wall0), (cpu1 - cpu0) / (wall1 - wall0), (cpu1 - cpu0) / (done1 - done0)
 
 
 def _sleeper(connection, seconds: float) -> None:
@@ -168,6 +177,7 @@ def main() -> None:
     bases = [(e, w) for e in args.executors for w in args.workers]
     rates: dict[tuple[str, str, int], list[float]] = {case: [] for case in cases}
     shares: dict[tuple[str, str, int], list[float]] = {case: [] for case in cases}
+    costs: dict[tuple[str, str, int], list[float]] = {case: [] for case in cases}
     bare: dict[tuple[str, int], list[float]] = {base: [] for base in bases}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeats):
@@ -177,12 +187,14 @@ def main() -> None:
             for case in cases:
                 both, executor, workers = case
                 backend, name = both.split(":")
-                rate, share = measure(backend, name, executor, workers, args.generations, Path(tmp))
+                rate, share, cost = measure(backend, name, executor, workers, args.generations, Path(tmp))
                 rates[case].append(rate)
                 shares[case].append(share)
-                print(f"  {executor} {both} {workers}: {rate:,.0f}/s, head CPU {share:.2f}", flush=True)
+                costs[case].append(cost)
+                print(f"  {executor} {both} {workers}: {rate:,.0f}/s, head CPU {share:.2f}, "
+                      f"{1000 * cost:.3f} ms per evaluation", flush=True)
     print(f"{'executor':<9}{'backend:optimiser':<18}{'workers':>8}{'evals/s':>10}{'ideal':>9}{'/ ideal':>9}"
-          f"{'head CPU':>10}{'bare':>9}{'bare / ideal':>14}{'/ bare':>8}")
+          f"{'head CPU':>10}{'ms/eval':>9}{'bare':>9}{'bare / ideal':>14}{'/ bare':>8}")
     for case in cases:
         both, executor, workers = case
         ideal, ceiling = workers / seconds, bare[(executor, workers)]
@@ -190,6 +202,7 @@ def main() -> None:
         over_bare = statistics.median(r / b for r, b in zip(rates[case], ceiling))
         print(f"{executor:<9}{both:<18}{workers:>8}{statistics.median(rates[case]):>10,.0f}{ideal:>9,.0f}"
               f"{statistics.median(rates[case]) / ideal:>9.2f}{statistics.median(shares[case]):>10.2f}"
+              f"{1000 * statistics.median(costs[case]):>9.3f}"
               f"{statistics.median(ceiling):>9,.0f}{statistics.median(ceiling) / ideal:>14.2f}{over_bare:>8.2f}",
               flush=True)
     print(f"target: >= {TARGET} of ideal at 32 workers with pycma on both executors")
