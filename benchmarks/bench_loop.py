@@ -11,8 +11,9 @@ the repeats; the ratio is the median of the per-repeat ratios.
 
 With ``--head``, it measures instead the head's time per evaluation (ask, tell, decoding,
 statistics, history row, best.yaml, checkpoints) per backend in the race car's 106 dimensions,
-with batches of 24 (``--num-workers``): the process's CPU time over the loop (every thread: the
-history's writer too) less the evaluations' own CPU time, per evaluation; the CPU clock, since
+with batches of 24 (``--num-workers``): the process's CPU time from the end of the first
+generation to the end of the last (every thread: the history's writer too) less the
+evaluations' own CPU time, per evaluation; the CPU clock, since
 on a shared machine the wall clock mostly measures the waiting for a core. Beside each
 backend, its library's bare ask/tell loop over the same box (where there is one here:
 Nevergrad's and cma's), in CPU time too, measured in the same repeats: the floor the head
@@ -24,7 +25,6 @@ cannot go below.
 from __future__ import annotations
 
 import argparse
-import csv
 import statistics
 import tempfile
 import time
@@ -33,10 +33,10 @@ from pathlib import Path
 import nevergrad as ng
 import numpy as np
 
-from mdopt import hookimpl, register_plugin
+from mdopt import GenerationReport, hookimpl, register_plugin
+from mdopt.loop import LoopState, Observer
 from mdopt.optimizers.nevergrad_backend import PAPER_SIX
 from mdopt.optimizers.nevergrad_cma import speed_up
-from mdopt.outputs import HISTORY
 from mdopt.run import RunResult, close_run, drive, open_run, prepare, run
 from mdopt.system import Candidate, Outcome
 from mdopt.testing import QuadraticEvaluator, quadratic_system
@@ -90,17 +90,37 @@ def mdopt_rate(budget: int, optimizer: str, tracking: str, workdir: Path, num_wo
     return budget / mdopt_run(budget, optimizer, tracking, workdir, num_workers).loop_seconds
 
 
+class Clock(Observer):
+    """Wall time, CPU time (the process's), evaluations and the timed evaluations' CPU time at the end
+    of the first and of the last generation: the run's steady state, without its start and end."""
+
+    def __init__(self) -> None:
+        self.marks: list[tuple[float, float, int, float]] = []
+
+    def on_generation(self, report: GenerationReport, state: LoopState) -> None:
+        mark = (time.perf_counter(), time.process_time(), state.evaluations, _TimedQuadratic.cpu)
+        if self.marks:
+            self.marks[1:] = [mark]
+        else:
+            self.marks.append(mark)
+
+
 def head_seconds(budget: int, backend: str, name: str, workdir: Path, num_workers: int) -> float:
-    """The head's own CPU time per evaluation: the process's over the loop, less the evaluations'."""
+    """The head's own CPU time per evaluation: the process's over the run's steady state, less the evaluations'.
+
+    The history's thread writes a generation while the loop runs the next, one behind at
+    either mark, so its work over the span is counted.
+    """
     config = config_of(budget, name, "none", num_workers, backend, RACECAR_PARAMS, system="timed")
+    clock = Clock()
     opened = open_run(prepare(config), Path(tempfile.mkdtemp(dir=workdir)), workdir)
+    opened.observers.append(clock)
     try:
-        evaluating, start = _TimedQuadratic.cpu, time.process_time()
-        drive(opened)  # its last checkpoint waits for the history's thread to write every row
-        head = time.process_time() - start - (_TimedQuadratic.cpu - evaluating)
+        drive(opened)
     finally:
         close_run(opened)
-    return head / budget
+    (_, cpu0, done0, evaluating0), (_, cpu1, done1, evaluating1) = clock.marks
+    return (cpu1 - cpu0 - (evaluating1 - evaluating0)) / (done1 - done0)
 
 
 def bare_seconds(budget: int, backend: str, num_workers: int) -> float | None:

@@ -35,10 +35,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_loop import RACECAR_PARAMS
+from bench_loop import RACECAR_PARAMS, Clock
 
-from mdopt import GenerationReport, compose_config, hookimpl, register_plugin
-from mdopt.loop import LoopState, Observer, candidate_seed
+from mdopt import compose_config, hookimpl, register_plugin
+from mdopt.loop import candidate_seed
 from mdopt.run import close_run, drive, open_run, prepare
 from mdopt.system import Candidate
 from mdopt.testing import QuadraticEvaluator, quadratic_system
@@ -66,20 +66,6 @@ def racecar_seconds(count: int = 15) -> float:
     return statistics.median(times[2:])  # the first ones fill numba's and the caches
 
 
-class _Clock(Observer):
-    """Wall time, head CPU time and evaluations at the end of the first and of the last generation."""
-
-    def __init__(self) -> None:
-        self.marks: list[tuple[float, float, int]] = []
-
-    def on_generation(self, report: GenerationReport, state: LoopState) -> None:
-        mark = (time.perf_counter(), time.process_time(), state.evaluations)
-        if self.marks:
-            self.marks[1:] = [mark]
-        else:
-            self.marks.append(mark)
-
-
 def measure(
     backend: str, name: str, executor: str, workers: int, generations: int, workdir: Path,
 ) -> tuple[float, float, float]:
@@ -93,14 +79,14 @@ def measure(
         "budget": workers * generations, "num_workers": workers, "seed": 0, "penalty": 99999.0,
         "max_failure_rate": 0.5, "progress": "none", "space": {"freeze": []},
     }
-    clock = _Clock()
+    clock = Clock()
     opened = open_run(prepare(config), Path(tempfile.mkdtemp(dir=workdir)), workdir)
     opened.observers.append(clock)
     try:
         drive(opened)
     finally:
         close_run(opened)
-    (wall0, cpu0, done0), (wall1, cpu1, done1) = clock.marks
+    (wall0, cpu0, done0, _), (wall1, cpu1, done1, _) = clock.marks
     return (done1 - done0) / (wall1 - wall0), (cpu1 - cpu0) / (wall1 - wall0), (cpu1 - cpu0) / (done1 - done0)
 
 

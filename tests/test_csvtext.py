@@ -22,7 +22,7 @@ def _floats(rng: np.random.Generator, n: int) -> list[float]:
     bits = rng.integers(0, 2**64, n, dtype=np.uint64).view(np.float64)
     spread = 10 ** rng.uniform(-12, 20, n) * rng.choice([-1.0, 1.0], n)
     short = np.round(rng.uniform(-1000, 1000, n), 3)
-    edges = [0.0, -0.0, 1e-4, np.nextafter(1e-4, 0), 1e15, np.nextafter(1e15, 0), 1e16, 5e-324,
+    edges = [0.0, -0.0, 1e-4, np.nextafter(1e-4, 0), 1e15, np.nextafter(1e16, 0), 1e16, 5e-324, 10.00001,
              1.7976931348623157e308, np.nan, np.inf, -np.inf, 0.1, 1 / 3, 100.0]
     return np.concatenate([bits, spread, short, edges]).tolist()
 
