@@ -3,7 +3,8 @@
 1. Parallel efficiency on the race car (spielberg, pure pursuit, CMA, num_workers=24,
    tracking off): the loop time of a run (``RunResult.loop_seconds``: the generations
    only, without starting workers, Ray or the tracker) with one worker, T1, and with two,
-   T2, both measured here; efficiency = (T1 / T2) / 2. executor=local uses
+   T2, both measured here, in turn within each repeat; efficiency = (T1 / T2) / 2, the median
+   over the repeats. executor=local uses
    ``processes=1`` and ``2``, executor=ray a local instance of ``num_cpus=1`` and ``2``.
    Targets (issue 14): >= 0.88 for local, >= 0.8 for ray.
 2. Per-evaluation overhead with a trivial evaluator (``mdopt.testing.quadratic_system``,
@@ -120,12 +121,15 @@ def median_seconds(config: dict[str, Any], executor: dict[str, Any], repeats: in
 def efficiency(budget: int, repeats: int, workdir: Path) -> None:
     config = compose([*RACECAR, f"budget={budget}"])
     print(f"1. parallel efficiency: racecar spielberg pure_pursuit CMA, budget {budget}, num_workers 24, "
-          f"tracking off; loop time, median of {repeats}")
+          f"tracking off; loop time, median of {repeats}, T1 and T2 in turn; efficiency: the median of the "
+          f"repeats' (T1 / T2) / 2")
     print(f"   {'executor':<10}{'T1 [s]':>9}{'T2 [s]':>9}{'speed-up':>10}{'efficiency':>12}{'target':>8}")
     for name, (one, two) in ONE_AND_TWO.items():
-        t1 = median_seconds(config, one, repeats, workdir)
-        t2 = median_seconds(config, two, repeats, workdir)
-        value = t1 / t2 / 2
+        loop_seconds(config, one, workdir), loop_seconds(config, two, workdir)  # warm-ups
+        # In turn within each repeat, so a change of the machine's load meanwhile falls on both.
+        pairs = [(loop_seconds(config, one, workdir), loop_seconds(config, two, workdir)) for _ in range(repeats)]
+        t1, t2 = statistics.median(p[0] for p in pairs), statistics.median(p[1] for p in pairs)
+        value = statistics.median(a / b / 2 for a, b in pairs)
         verdict = "ok" if value >= TARGETS[name] else "MISSED"
         print(f"   {name:<10}{t1:>9.2f}{t2:>9.2f}{t1 / t2:>10.2f}{value:>12.3f}{TARGETS[name]:>6.2f} {verdict}")
         print(f"   {'':<10}{budget / t1:>7.0f}/s{budget / t2:>7.0f}/s  evaluations per second", flush=True)
