@@ -64,6 +64,17 @@ def test_groups_by_what_differs_and_summarises_each(sweep, tmp_path):
     assert "| optimizer=CMA | 2 |" in text and "![" in text
 
 
+def test_run_directories_are_read_in_job_order_whatever_order_they_are_named(sweep, tmp_path):
+    # a shell's glob of a sweep of 10+ jobs names 10_... before 2_...; twice-named runs count once
+    root, _ = sweep
+    named = [str(root / name) for name in sorted(p.name for p in root.iterdir() if p.is_dir())[::-1]]
+    done = report([*named, str(root)], tmp_path / "out")
+    assert [g.label for g in done.groups] == ["optimizer=CMA", "optimizer=PSO"]
+    assert sum(len(g.runs) for g in done.groups) == 4
+    assert [s for s, _ in done.summaries[0].best_by_seed] == [0, 1]
+    assert f"from {named[0]}, {named[1]}, {named[2]} and 2 more)" in (tmp_path / "out" / "report.md").read_text()
+
+
 def test_covariance_norm_is_the_loops_own(sweep):
     from mdopt.report.analysis import Setups, series
     from mdopt.report.runs import read_run_dir

@@ -30,7 +30,7 @@ from .document import Block, Heading, Image, Paragraph, Table, html_page, markdo
 from .groups import Group, check_one_system, group_runs, paper_value
 from .mlflow_runs import MLFLOW_PREFIX, load_experiment
 from .records import GroupBest
-from .runs import CONFIG, Run, read_run_dir, run_dirs
+from .runs import CONFIG, Run, natural_key, read_run_dir, run_dirs
 
 MARKDOWN = "report.md"
 HTML = "report.html"
@@ -57,11 +57,16 @@ def report(sources: Sequence[str], out_dir: Path, tracking_uri: str | None = Non
 
 
 def load(sources: Iterable[str], download_dir: Path, tracking_uri: str | None = None) -> list[Run]:
-    """Every run the sources name; ConfigError if a source does not exist or none holds a run."""
-    runs: list[Run] = []
+    """Every run the sources name; ConfigError if a source does not exist or none holds a run.
+
+    Run directories are read in natural order of their paths whatever order the sources came
+    in (a shell's glob puts job 10 before job 2), each once; MLflow's runs follow, as listed.
+    """
+    tracked: list[Run] = []
+    directories: dict[Path, None] = {}
     for source in sources:
         if source.startswith(MLFLOW_PREFIX):
-            runs.extend(load_experiment(source[len(MLFLOW_PREFIX):], download_dir, tracking_uri))
+            tracked.extend(load_experiment(source[len(MLFLOW_PREFIX):], download_dir, tracking_uri))
             continue
         path = Path(source)
         if not path.exists():
@@ -69,8 +74,9 @@ def load(sources: Iterable[str], download_dir: Path, tracking_uri: str | None = 
         found = run_dirs(path)
         if not found:
             raise ConfigError(f"no runs found in {source} (no directory with {CONFIG} and {HISTORY})")
-        runs.extend(read_run_dir(d) for d in found)
-    return runs
+        directories.update(dict.fromkeys(found))
+    ordered = sorted(directories, key=lambda p: natural_key(str(p)))
+    return [read_run_dir(d) for d in ordered] + tracked
 
 
 def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report:
@@ -151,13 +157,18 @@ def _paper(group: Group, experiment: Mapping[str, Any] | None) -> str:
     return note if value is None else _number(value) + (f" ({note})" if note else "")
 
 
+def _listed(sources: Sequence[str], shown: int = 3) -> str:
+    more = len(sources) - shown
+    return ", ".join(sources[:shown]) + (f" and {more} more" if more > 0 else "")
+
+
 def _blocks(system: str, sources: Sequence[str], runs: Sequence[Run], groups: Sequence[Group],
             summaries: Sequence[Summary], fronts: Sequence[GroupFront | None], experiment: Mapping[str, Any] | None,
             objective: str, pictures: Sequence[Image]) -> list[Block]:
     what = f"experiment {experiment['name']}, " if experiment else ""
     several = " Groups with several objectives are compared by their Pareto fronts." if any(fronts) else ""
     blocks: list[Block] = [Paragraph(
-        f"{len(runs)} runs of {system} ({what}from {', '.join(sources)}) in {len(groups)} groups, "
+        f"{len(runs)} runs of {system} ({what}from {_listed(sources)}) in {len(groups)} groups, "
         f"grouped by the settings that differ between their configs. Objective: {objective}, lower is better."
         f"{several}"
     )]

@@ -112,10 +112,10 @@ def run_dirs(path: Path) -> list[Path]:
     if _is_run_dir(path):
         return [path]
     found = [h.parent for h in path.rglob(HISTORY) if _is_run_dir(h.parent) and _REPORT_DIR not in h.parts]
-    return sorted(found, key=lambda p: (len(p.parts), _natural(str(p))))
+    return sorted(found, key=lambda p: (len(p.parts), natural_key(str(p))))
 
 
-def _natural(text: str) -> list[Any]:
+def natural_key(text: str) -> list[Any]:
     """Sort key that puts ``2_x`` before ``10_x``."""
     import re
 
