@@ -39,6 +39,8 @@ def finished(cwd: Path, *args: str) -> Path:
 @pytest.mark.parametrize("optimizer", OPTIMIZERS)
 def test_every_executor_gives_the_same_history_with_the_option_and_only_its_gains(tmp_path, optimizer):
     args = [*COMMON, f"optimizer={optimizer}", "budget=48"]
+    if optimizer == "pycma":  # its option is a box coordinate: the default step (0.05) keeps the initial one
+        args.append("optimizer.sigma0=0.25")
     serial = finished(tmp_path / "serial", *args, "executor=serial")
     local = finished(tmp_path / "local", *args, "executor=local", "executor.processes=2")
     assert history(local) == history(serial)
