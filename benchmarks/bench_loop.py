@@ -105,13 +105,8 @@ class Clock(Observer):
             self.marks.append(mark)
 
 
-def head_seconds(budget: int, backend: str, name: str, workdir: Path, num_workers: int) -> float:
-    """The head's own CPU time per evaluation: the process's over the run's steady state, less the evaluations'.
-
-    The history's thread writes a generation while the loop runs the next, one behind at
-    either mark, so its work over the span is counted.
-    """
-    config = config_of(budget, name, "none", num_workers, backend, RACECAR_PARAMS, system="timed")
+def clocked(config: dict, workdir: Path) -> list[tuple[float, float, int, float]]:
+    """Run ``config`` in a fresh directory under ``workdir``; the :class:`Clock`'s two marks."""
     clock = Clock()
     opened = open_run(prepare(config), Path(tempfile.mkdtemp(dir=workdir)), workdir)
     opened.observers.append(clock)
@@ -119,7 +114,17 @@ def head_seconds(budget: int, backend: str, name: str, workdir: Path, num_worker
         drive(opened)
     finally:
         close_run(opened)
-    (_, cpu0, done0, evaluating0), (_, cpu1, done1, evaluating1) = clock.marks
+    return clock.marks
+
+
+def head_seconds(budget: int, backend: str, name: str, workdir: Path, num_workers: int) -> float:
+    """The head's own CPU time per evaluation: the process's over the run's steady state, less the evaluations'.
+
+    The history's thread writes a generation while the loop runs the next, one behind at
+    either mark, so its work over the span is counted.
+    """
+    config = config_of(budget, name, "none", num_workers, backend, RACECAR_PARAMS, system="timed")
+    (_, cpu0, done0, evaluating0), (_, cpu1, done1, evaluating1) = clocked(config, workdir)
     return (cpu1 - cpu0 - (evaluating1 - evaluating0)) / (done1 - done0)
 
 

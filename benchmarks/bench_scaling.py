@@ -35,11 +35,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_loop import RACECAR_PARAMS, Clock
+from bench_loop import RACECAR_PARAMS, clocked
 
 from mdopt import compose_config, hookimpl, register_plugin
 from mdopt.loop import candidate_seed
-from mdopt.run import close_run, drive, open_run, prepare
+from mdopt.run import prepare
 from mdopt.system import Candidate
 from mdopt.testing import QuadraticEvaluator, quadratic_system
 from mdopt.threads import one_native_thread
@@ -79,14 +79,7 @@ def measure(
         "budget": workers * generations, "num_workers": workers, "seed": 0, "penalty": 99999.0,
         "max_failure_rate": 0.5, "progress": "none", "space": {"freeze": []},
     }
-    clock = Clock()
-    opened = open_run(prepare(config), Path(tempfile.mkdtemp(dir=workdir)), workdir)
-    opened.observers.append(clock)
-    try:
-        drive(opened)
-    finally:
-        close_run(opened)
-    (wall0, cpu0, done0, _), (wall1, cpu1, done1, _) = clock.marks
+    (wall0, cpu0, done0, _), (wall1, cpu1, done1, _) = clocked(config, workdir)
     return (done1 - done0) / (wall1 - wall0), (cpu1 - cpu0) / (wall1 - wall0), (cpu1 - cpu0) / (done1 - done0)
 
 
