@@ -41,6 +41,19 @@ def rows_in(cwd: Path) -> int:
     return max(0, sum(1 for _ in open(found[0])) - 1) if found else 0
 
 
+def kill_when(process: Any, ready: Any, seconds: float) -> None:
+    """SIGKILL ``process`` (a ``subprocess.Popen``) as soon as ``ready()`` holds, at most ``seconds`` on.
+
+    Fails the test if the process ended first: a kill/resume test must kill a run mid-way.
+    """
+    deadline = time.monotonic() + seconds
+    while not ready() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.002)
+    assert process.poll() is None, "the run ended before it could be killed"
+    process.kill()  # SIGKILL
+    process.wait(timeout=60)
+
+
 def marked(mark: str) -> dict[int, str]:
     """Live processes other than this one whose environment holds ``MARK=mark``: pid -> command line."""
     needle = f"{MARK}={mark}".encode()

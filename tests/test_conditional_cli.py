@@ -8,13 +8,12 @@ import csv
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 import yaml
 from support import history_without_times as history
-from support import rows_in, run_dir
+from support import kill_when, rows_in, run_dir
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]  # the mdopt command in subprocesses
 
@@ -62,12 +61,7 @@ def _killed_after(cwd: Path, args: list[str], rows: int) -> Path:
     cwd.mkdir()
     process = mdopt(cwd, *args)
     checkpoint = lambda: next((cwd / "outputs").glob("*/*/checkpoint.pkl"), None)  # noqa: E731
-    started = time.monotonic()
-    while process.poll() is None and not (rows_in(cwd) >= rows and checkpoint()) and time.monotonic() - started < 300:
-        time.sleep(0.002)
-    assert process.poll() is None, "the run ended before it could be killed"
-    process.kill()  # SIGKILL
-    process.wait(timeout=60)
+    kill_when(process, lambda: rows_in(cwd) >= rows and checkpoint() is not None, 300)
     return run_dir(cwd)
 
 

@@ -5,16 +5,14 @@ from __future__ import annotations
 
 import os
 import pickle
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 from mlflow.tracking import MlflowClient
 from support import history_without_times as history
-from support import rows_in, run_dir
+from support import kill_when, rows_in, run_dir
 
 pytestmark = pytest.mark.e2e  # the mdopt command in subprocesses
 
@@ -42,13 +40,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_front(tmp_path):
     killed = tmp_path / "killed"
     killed.mkdir()
     args = [*GOALS, "executor=local", "executor.processes=2"]
-    process = mdopt(killed, *args)
-    deadline = time.monotonic() + 120
-    while rows_in(killed) < 7 * WORKERS and process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.002)
-    assert process.poll() is None, "the run ended before it could be killed"
-    process.send_signal(signal.SIGKILL)
-    process.wait(timeout=60)
+    kill_when(mdopt(killed, *args), lambda: rows_in(killed) >= 7 * WORKERS, 120)
     directory = run_dir(killed)
     assert pickle.loads((directory / "checkpoint.pkl").read_bytes()).state.evaluations < BUDGET
     finished(mdopt(killed, *args, f"resume={directory}"), killed)

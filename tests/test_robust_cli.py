@@ -6,14 +6,12 @@ from __future__ import annotations
 
 import csv
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
-from support import rows_in, run_dir
+from support import kill_when, rows_in, run_dir
 from support import history_without_times as history
 
 pytestmark = [pytest.mark.e2e, pytest.mark.xdist_group("robust_cli")]
@@ -42,12 +40,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_runs_history_and_scenarios(
     process = subprocess.Popen([MDOPT, *COMMON, "executor=local", "executor.processes=2"], cwd=tmp_path,
                                env={**os.environ, "HYDRA_FULL_ERROR": "0"}, text=True,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 240
-    while rows_in(tmp_path) < 5 * WORKERS and process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.002)
-    assert process.poll() is None, "the run ended before it could be killed"
-    process.send_signal(signal.SIGKILL)
-    process.wait(timeout=60)
+    kill_when(process, lambda: rows_in(tmp_path) >= 5 * WORKERS, 240)
     directory = run_dir(tmp_path)
     assert rows_in(tmp_path) < BUDGET
     done = mdopt(tmp_path, *COMMON, f"resume={directory}")
