@@ -67,3 +67,7 @@ class FetchError(MdoptError, OSError):
 
 class NetworkError(MdoptError, ConnectionError):
     """A cluster or server the config names cannot be reached; the message names the address."""
+
+
+class TrackingError(MdoptError):
+    """The MLflow store refused a read or a write: the message names the run and what MLflow said."""

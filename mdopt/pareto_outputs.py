@@ -8,10 +8,8 @@ objective at its top, as a single-objective run's, and lists the front under ``p
 
 from __future__ import annotations
 
-import csv
 import math
 import time
-from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +19,7 @@ import yaml
 from .loop import Evaluation, GenerationReport, LoopState, Observer
 from .objectives import Goals
 from .csvtext import csv_bytes
+from .history_table import HistoryTable, read_table
 from .outputs import BEST, HISTORY, SafeDumper, atomic_write, best_document
 from .pareto import Front, non_dominated
 from .space import SearchSpace
@@ -84,23 +83,19 @@ class ParetoWriter(Observer):
             self.flush()
 
 
-def judged(columns: Mapping[str, Sequence[str]], goals: Goals) -> tuple[np.ndarray, np.ndarray]:
-    """Every evaluation's objectives (own units, a row each) from ``history.csv``'s columns, and whether it
+def judged(table: HistoryTable, goals: Goals) -> tuple[np.ndarray, np.ndarray]:
+    """Every evaluation's objectives (own units, a row each) from a run's history, and whether it
     is on the front's side: feasible, within every constraint, every objective known."""
-    rows = len(columns["feasible"])
-    values = np.array([[float(v) if v else math.nan for v in columns[name]] for name in goals.names],
-                      dtype=float).T.reshape(rows, len(goals.names))
-    kept = np.array([v == "true" for v in columns["feasible"]], dtype=bool) & np.all(np.isfinite(values), axis=1)
+    values = np.column_stack([table.numbers(name) for name in goals.names]).reshape(len(table), len(goals.names))
+    kept = table.flags("feasible") & np.all(np.isfinite(values), axis=1)
     for constraint in goals.constraints:
-        kept &= np.array([bool(v) and float(v) == 0.0 for v in columns[f"violation.{constraint.name}"]], dtype=bool)
+        kept &= table.numbers(f"violation.{constraint.name}") == 0.0
     return values, kept
 
 
 def feasible_points(run_dir: Path, goals: Goals) -> np.ndarray:
     """Every feasible evaluation's objectives (own units) from ``history.csv``: within every constraint too."""
-    with open(run_dir / HISTORY, newline="", encoding="utf-8") as handle:
-        header, *body = list(csv.reader(handle))
-    values, kept = judged({name: [row[i] for row in body] for i, name in enumerate(header)}, goals)
+    values, kept = judged(read_table(run_dir / HISTORY), goals)
     return values[kept]
 
 

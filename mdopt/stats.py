@@ -59,6 +59,26 @@ def covariance_norm(points: np.ndarray) -> float:
     return float(np.linalg.norm(np.atleast_2d(np.cov(points, rowvar=False))))
 
 
+def covariance_norms(points: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """:func:`covariance_norm` of the rows of each label (each generation of a history), for the
+    labels in sorted order, computed for all generations of one size at once.
+
+    The Frobenius norm of ``Xc.T @ Xc`` equals that of the much smaller ``Xc @ Xc.T`` (``Xc``
+    the centred rows), so a generation of 24 candidates in 106 dimensions costs a 24 × 24
+    product instead of ``np.cov``'s 106 × 106.
+    """
+    order = np.argsort(labels, kind="stable")
+    _, starts, counts = np.unique(labels[order], return_index=True, return_counts=True)
+    norms = np.full(starts.size, math.nan)
+    for size in np.unique(counts[counts >= 2]):
+        which = np.flatnonzero(counts == size)
+        block = points[order[starts[which][:, None] + np.arange(size)]]
+        centred = block - block.mean(axis=1, keepdims=True)
+        gram = centred @ centred.transpose(0, 2, 1)
+        norms[which] = np.sqrt(np.square(gram).sum(axis=(1, 2))) / (size - 1)
+    return norms
+
+
 def summarise(
     generation: int, evaluations: int, best: float, outcomes: Sequence[Outcome], unit_points: np.ndarray,
     elapsed: float,

@@ -219,6 +219,8 @@ class QuadraticEvaluator:
 
 
 def _numbers(value: Any) -> list[float]:
+    if isinstance(value, str):  # a choice's option: no number to score
+        return []
     if isinstance(value, (int, float)):
         return [float(value)]
     try:

@@ -169,3 +169,10 @@ def test_uav_stub_sweep_from_its_directory_and_from_mlflow(tmp_path):
 
     assert results(from_dirs) == results(from_mlflow) and len(results(from_dirs)) == 2
     assert math.isfinite(float(results(from_dirs)[0].split("|")[4]))
+    # a parent run the store does not have: the report is written all the same, and the failure is one line
+    document = yaml.safe_load((sweep / "sweep.yaml").read_text())
+    (sweep / "sweep.yaml").write_text(yaml.safe_dump({**document, "parent_run_id": "0" * 32}))
+    done = mdopt(tmp_path, "report", str(sweep), "--out", "unlogged")
+    assert done.returncode == 2 and done.stderr.strip().count("\n") == 0, done.stderr
+    assert f"the report is written, but logging it to MLflow run {'0' * 32} failed: MlflowException" in done.stderr
+    assert (tmp_path / "unlogged" / "report.md").is_file()

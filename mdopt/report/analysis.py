@@ -2,7 +2,8 @@
 
 Everything comes from ``history.csv``. The covariance norm of a generation is recomputed
 in the normalised space of the run's own search space (set up again from its config), as
-the loop computes it while running (:func:`mdopt.stats.covariance_norm`).
+the loop computes it while running (:func:`mdopt.stats.covariance_norm`), for all the
+generations of a run at once.
 """
 
 from __future__ import annotations
@@ -16,10 +17,13 @@ from typing import Any
 import numpy as np
 
 from ..conditional import Conditional
+from ..errors import ConfigError
+from ..history_table import HistoryTable
+from ..parameters import Choice, Float, FloatVector, Integer
 from ..registry import registry
 from ..space import SearchSpace
 from ..system import SystemSetup
-from ..stats import covariance_norm
+from ..stats import covariance_norms
 from .fronts import hypervolumes, run_goals
 from .groups import Group
 from .runs import Run
@@ -76,49 +80,57 @@ class Setups:
 def unit_points(run: Run, space: SearchSpace) -> np.ndarray:
     """Every evaluation's candidate in the unit box, one row each (frozen parameters included:
     they are constant, so they leave the covariance norm as the loop computes it)."""
-    columns = run.history.columns
-    blocks = []
-    for parameter in space.parameters:
-        names = parameter.columns()
-        if isinstance(parameter, Conditional):  # row by row: which cells it reads depends on the option
-            rows = [_conditional_values(parameter, columns, i) for i in range(len(run.history))]
-            blocks.append(np.array([parameter.encode(r) for r in rows], dtype=float).reshape(len(rows), -1))
-            continue
-        if len(names) > 1:  # a vector maps column-wise
-            values = np.array([np.fromiter(map(float, columns[n]), float, len(columns[n])) for n in names])
-            blocks.append(parameter.unit(values.T))
-            continue
-        cells = columns[names[0]]
-        blocks.append(np.array([parameter.unit(_cell(parameter, c))[0] for c in cells], dtype=float)[:, None])
-    return np.hstack(blocks) if blocks else np.empty((len(run.history), 0))
+    table = run.history.table
+    blocks = [_unit_block(parameter, table) for parameter in space.parameters]
+    return np.hstack(blocks) if blocks else np.empty((len(table), 0))
 
 
-def _conditional_values(parameter: Conditional, columns: Mapping[str, Any], row: int) -> dict[str, Any]:
-    """The option in row ``row`` and its sub-parameters' values (the other options' cells are empty)."""
-    option = _cell(parameter, columns[parameter.name][row])
-    values: dict[str, Any] = {parameter.name: option}
-    for sub in parameter.branches[option]:
-        cells = [columns[name][row] for name in sub.columns()]
-        values[sub.name] = np.array(cells, dtype=float) if len(cells) > 1 else _cell(sub, cells[0])
-    return values
+def _unit_block(parameter: Any, table: HistoryTable) -> np.ndarray:
+    """One parameter's unit coordinates for every row, a column at a time (a history has thousands)."""
+    if isinstance(parameter, Conditional):
+        return _conditional_block(parameter, table)
+    if isinstance(parameter, FloatVector):
+        return parameter.unit(np.column_stack([table.numbers(c) for c in parameter.columns()]))
+    return _unit_column(parameter, table)[:, None]
 
 
-def _cell(parameter: Any, text: str) -> Any:
-    choices = getattr(parameter, "choices", None)
-    if choices is not None:
-        return next(c for c in choices if str(c).lower() == text.lower())
-    return float(text)
+def _unit_column(parameter: Float | Integer | Choice, table: HistoryTable) -> np.ndarray:
+    """``parameter.unit`` (which takes one value) on its whole column: the same formulas."""
+    if isinstance(parameter, Choice):
+        return (table.options(parameter.name, parameter.choices) + 0.5) / len(parameter.choices)
+    values = table.numbers(parameter.name)
+    if isinstance(parameter, Integer):
+        return (values - parameter.lower + 0.5) / (parameter.upper - parameter.lower + 1)
+    if parameter.log:
+        lower, upper = math.log(parameter.lower), math.log(parameter.upper)
+        return (np.log(values) - lower) / (upper - lower)
+    return (values - parameter.lower) / (parameter.upper - parameter.lower)
+
+
+def _conditional_block(parameter: Conditional, table: HistoryTable) -> np.ndarray:
+    """Row by row, joined from each row's option and its sub-parameters' coordinates (the other
+    options' cells are empty), each sub-parameter's coordinates taken a column at a time."""
+    chosen = table.options(parameter.name, parameter.choices)
+    if (chosen < 0).any():
+        raise ConfigError(f"{table.path}: column {parameter.name!r} has an empty cell; every row needs its option")
+    subs = {sub.name: _unit_block(sub, table) for sub in parameter.subs}
+    rows = []
+    for row, index in enumerate(chosen):
+        option = parameter.choices[index]
+        active = [subs[sub.name][row] for sub in parameter.branches[option]]
+        rows.append(parameter.join(option, np.concatenate(active) if active else np.empty(0)))
+    return np.array(rows, dtype=float).reshape(len(chosen), parameter.width)
 
 
 def series(run: Run, setups: Setups) -> Series:
     history = run.history
     generations = np.unique(history.generation)
     setup = setups.setup(run.config)
-    points = unit_points(run, setup.space)
+    norms = covariance_norms(unit_points(run, setup.space), history.generation)
     feasible_objectives = np.where(history.feasible, history.objective, np.inf)
     best_so_far = np.minimum.accumulate(feasible_objectives) if len(history) else feasible_objectives
     rows = []
-    for generation in generations:
+    for generation, norm in zip(generations, norms):
         members = history.generation == generation
         values = history.objective[members & history.feasible]
         last = np.flatnonzero(members)[-1]
@@ -128,7 +140,7 @@ def series(run: Run, setups: Setups) -> Series:
             values.std() if values.size else math.nan,
             best_so_far[last] if np.isfinite(best_so_far[last]) else math.nan,
             values.size / members.sum(),
-            covariance_norm(points[members]),
+            norm,
         ))
     table = np.array(rows, dtype=float).reshape(-1, 6)
     goals = run_goals(run, setup.metrics)

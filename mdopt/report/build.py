@@ -3,16 +3,19 @@
 The steps read top to bottom: load the runs, check they are of one system, group them by
 what differs between their configs, summarise each group, draw the figures (the core's and
 the system's own), and write ``report.md``, ``report.html`` and ``best_parameters.csv``;
-then log them to the MLflow parent run of the sweep the runs came from, if there is one.
+then log them to the MLflow parent run of the sweep the runs came from, if there is one
+(from a child process started first, :mod:`.parent_log`).
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import os
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +32,7 @@ from .fronts import GroupFront, group_front, run_goals
 from .document import Block, Heading, Image, Paragraph, Table, html_page, markdown
 from .groups import Group, check_one_system, group_runs, paper_value
 from .mlflow_runs import MLFLOW_PREFIX, load_experiment
+from .parent_log import ParentLog
 from .records import GroupBest
 from .runs import CONFIG, Run, natural_key, read_run_dir, run_dirs
 
@@ -76,11 +80,24 @@ def load(sources: Iterable[str], download_dir: Path, tracking_uri: str | None = 
             raise ConfigError(f"no runs found in {source} (no directory with {CONFIG} and {HISTORY})")
         directories.update(dict.fromkeys(found))
     ordered = sorted(directories, key=lambda p: natural_key(str(p)))
-    return [read_run_dir(d) for d in ordered] + tracked
+    # pyarrow parses a history without the GIL, so threads read several at once, one a core
+    with ThreadPoolExecutor(max_workers=max(1, min(len(ordered), os.cpu_count() or 1))) as pool:
+        return list(pool.map(read_run_dir, ordered)) + tracked
 
 
 def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report:
     system_name = check_one_system(runs)
+    log = ParentLog.start(runs)  # MLflow loads in a child meanwhile
+    try:
+        written = _drawn(runs, sources, out_dir, system_name)
+    except BaseException:
+        if log is not None:
+            log.cancel()
+        raise
+    return replace(written, logged_to=log.finish(written.files)) if log is not None else written
+
+
+def _drawn(runs: Sequence[Run], sources: Sequence[str], out_dir: Path, system_name: str) -> Report:
     groups = group_runs(runs)
     summaries = [summarise(g) for g in groups]
     setups = Setups()
@@ -113,7 +130,7 @@ def _write(runs: Sequence[Run], sources: Sequence[str], out_dir: Path) -> Report
     (out_dir / MARKDOWN).write_text(markdown([Heading(title, 1), *blocks]), encoding="utf-8")
     (out_dir / HTML).write_text(html_page([Heading(title, 1), *blocks], title), encoding="utf-8")
     files = (out_dir / MARKDOWN, out_dir / HTML, parameters_csv, *(p.path for p in pictures))
-    return Report(out_dir, files, tuple(groups), tuple(summaries), tuple(fronts), _log_to_parent(runs, files))
+    return Report(out_dir, files, tuple(groups), tuple(summaries), tuple(fronts), None)
 
 
 def _front_pictures(groups: Sequence[Group], fronts: Sequence[GroupFront | None],
@@ -137,7 +154,7 @@ def _front_pictures(groups: Sequence[Group], fronts: Sequence[GroupFront | None]
 def _choice_pictures(groups: Sequence[Group], space: SearchSpace, out_dir: Path) -> list[Image]:
     """The share of each option of every free choice parameter per generation, if the space has one."""
     columns = choices.choice_columns(space, [g.runs[0].config for g in groups])
-    shown = [g for g in groups if all(c in r.history.columns for r in g.runs for c, _ in columns)]
+    shown = [g for g in groups if all(c in r.history.table for r in g.runs for c, _ in columns)]
     if not columns or not shown:
         return []
     drawn = [(g.label, [choices.group_shares(g, c, options) for c, options in columns]) for g in shown]
@@ -270,24 +287,3 @@ def _parameters_csv(groups: Sequence[Group], path: Path) -> Path:
                     for index, item in enumerate(value if isinstance(value, list) else [value]):
                         writer.writerow((group.label, run.name, subspace, name, index, item))  # type: ignore[union-attr]
     return path
-
-
-def _log_to_parent(runs: Sequence[Run], files: Sequence[Path]) -> str | None:
-    """Log the report to the sweep's MLflow parent run, when the runs are that whole sweep
-    (a report of some of its jobs would replace the sweep's own report there)."""
-    parents = {(r.parent_run, r.tracking_uri) for r in runs}
-    if len(parents) != 1:
-        return None
-    parent, uri = next(iter(parents))
-    if not parent or not uri:
-        return None
-    from mlflow.tracking import MlflowClient
-
-    client = MlflowClient(tracking_uri=uri)
-    experiment = client.get_run(parent).info.experiment_id
-    jobs = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")
-    if len(jobs) != len(runs):
-        return None
-    for path in files:
-        client.log_artifact(parent, str(path), artifact_path="report")
-    return parent

@@ -55,17 +55,16 @@ def group_shares(group: Group, column: str, options: tuple[str, ...]) -> Shares:
     """Each generation's share of each option over the group's runs, cut to its shortest run (the options'
     texts matched without regard to case, as the report reads a choice elsewhere)."""
     runs = group.runs
-    wanted = [o.lower() for o in options]
     length = min(len(np.unique(r.history.generation)) for r in runs)
     counts = np.zeros((len(options), length))
     totals = np.zeros(length)
     for run in runs:
         generations = run.history.generation
-        cells = np.array([c.lower() for c in run.history.columns[column]])
+        chosen = run.history.table.options(column, options)  # -1 where the cell is empty (an inactive branch)
         for g, generation in enumerate(np.unique(generations)[:length]):
-            members = cells[generations == generation]
+            members = chosen[generations == generation]
             totals[g] += members.size
-            counts[:, g] += [np.count_nonzero(members == o) for o in wanted]
+            counts[:, g] += [np.count_nonzero(members == k) for k in range(len(options))]
     first = runs[0].history.generation
     ends = np.array([np.flatnonzero(first == g)[-1] + 1 for g in np.unique(first)[:length]], dtype=float)
     return Shares(column, options, ends, counts / np.maximum(totals, 1))

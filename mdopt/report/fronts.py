@@ -32,7 +32,7 @@ def run_goals(run: Run, metrics: Sequence[str]) -> Goals | None:
 
 def hypervolumes(run: Run, goals: Goals) -> np.ndarray:
     """The run's front's hypervolume after each of its generations, as the run logged it."""
-    values, kept = judged(run.history.columns, goals)
+    values, kept = judged(run.history.table, goals)
     signs = np.array(goals.signs)
     front = Front(None if goals.reference is None else np.array(goals.reference) * signs)
     volumes = []
@@ -71,13 +71,13 @@ def group_front(group: Group, goals: Goals, volumes: Sequence[float]) -> GroupFr
     signs = np.array(goals.signs)
     points, sizes, candidates = [], [], []
     for run in group.runs:
-        values, kept = judged(run.history.columns, goals)
+        values, kept = judged(run.history.table, goals)
         found = np.flatnonzero(kept)
         own = found[non_dominated(values[found] * signs)] if found.size else found
         points.append(values[found])
         sizes.append(int(own.size))
         # A candidate its own run dominates is dominated in the group too: only the runs' fronts compete.
-        indices = run.history.columns["index"]
+        indices = run.history.table.numbers("index").astype(int)
         candidates += [Member(run.seed, int(run.history.generation[i]), int(indices[i]), tuple(map(float, values[i])))
                        for i in own]
     pooled = np.array([m.values for m in candidates], dtype=float).reshape(-1, len(goals.names))

@@ -6,9 +6,7 @@ several. (``mlflow_runs`` downloads a tracked run's files and reads them the sam
 
 from __future__ import annotations
 
-import csv
-import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,6 +15,7 @@ import numpy as np
 import yaml
 
 from ..errors import ConfigError
+from ..history_table import HistoryTable, read_table
 from ..outputs import BEST, HISTORY
 from ..sweep import read_sweep
 
@@ -31,8 +30,8 @@ class History:
     generation: np.ndarray
     objective: np.ndarray
     feasible: np.ndarray
-    #: Every column by name, as text (parameters included), for what the fixed fields leave out.
-    columns: Mapping[str, Sequence[str]]
+    #: Every column by name, typed (parameters included), for what the fixed fields leave out.
+    table: HistoryTable
 
     def __len__(self) -> int:
         return int(self.generation.size)
@@ -63,27 +62,23 @@ class Run:
 
 
 def read_history(path: Path) -> History:
-    with open(path, newline="", encoding="utf-8") as handle:
-        rows = list(csv.reader(handle))
-    if not rows:
-        raise ConfigError(f"{path} is empty")
-    header, body = rows[0], rows[1:]
-    columns = dict(zip(header, (list(c) for c in zip(*body)))) if body else {name: [] for name in header}
+    table = read_table(path)
     for needed in ("generation", "objective", "feasible"):
-        if needed not in columns:
+        if needed not in table:
             raise ConfigError(f"{path} has no column {needed!r}; is it an mdopt history?")
     return History(
-        generation=np.array([int(v) for v in columns["generation"]], dtype=int),
-        objective=np.array([float(v) if v else math.nan for v in columns["objective"]], dtype=float),
-        feasible=np.array([v == "true" for v in columns["feasible"]], dtype=bool),
-        columns=columns,
+        generation=table.numbers("generation").astype(int),
+        objective=table.numbers("objective"),
+        feasible=table.flags("feasible"),
+        table=table,
     )
 
 
 def _yaml(path: Path) -> dict[str, Any]:
     if not path.is_file():
         return {}
-    document = yaml.safe_load(path.read_text(encoding="utf-8"))
+    # libyaml's loader where PyYAML has it: a race-car config and best.yaml load about ten times faster.
+    document = yaml.load(path.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     return document if isinstance(document, dict) else {}
 
 
