@@ -98,3 +98,15 @@ def test_the_covariance_norms_of_a_whole_history_are_each_generations_own():
     points = rng.random((labels.size, 106))
     expected = [covariance_norm(points[labels == g]) for g in range(5)]
     assert covariance_norms(points, labels) == pytest.approx(expected, rel=1e-12, nan_ok=True)
+
+
+def test_a_column_whose_kind_shows_only_after_the_first_block_is_read_whole(tmp_path):
+    # pyarrow infers a column's type block by block (1 MB): a sub-parameter empty at first, an integer
+    # column that later holds floats, a choice of a number and a name must read as if seen at once
+    rows = ["generation,objective,feasible,sub,count,choice"]
+    rows += [f"{i // 24},1.5,true,{'' if i < 150_000 else 0.5},{1 if i < 150_000 else 1.5},"
+             f"{1 if i < 150_000 else 'auto'}" for i in range(200_000)]
+    table = read_table(write(tmp_path / "h.csv", "\n".join(rows) + "\n"))
+    assert np.isnan(table.numbers("sub")[:150_000]).all() and (table.numbers("sub")[150_000:] == 0.5).all()
+    assert table.numbers("count")[[0, -1]].tolist() == [1.0, 1.5]
+    assert table.options("choice", [1, "auto"])[[0, -1]].tolist() == [0, 1]
