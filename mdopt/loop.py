@@ -16,8 +16,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Protocol
 
-import numpy as np
-
 from .errors import EvaluationError
 from .executors.base import Executor
 from .optimizers.base import Optimizer
@@ -167,7 +165,7 @@ class OptimisationLoop:
         state.evaluations += size
         state.elapsed += time.perf_counter() - started
         best = state.best.outcome.objective if state.best else math.nan
-        unit = np.array([self.space.unit(c.params) for c in candidates])
+        unit = self.space.units([c.params for c in candidates])
         stats = summarise(state.generation, state.evaluations, best, outcomes, unit, state.elapsed)
         if judge is not None:
             stats = replace(stats, extra=judge.after(state, evaluations))

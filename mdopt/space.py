@@ -88,6 +88,13 @@ class SearchSpace:
         self._free = tuple(p for p in self._parameters if p.name not in self._frozen)
         self._dimension = sum(p.width for p in self._free)
         self._linear = _LinearMap(self._free)
+        self._steps = _steps(self._parameters, self._frozen, self._linear)
+        self._free_steps = tuple(step for step in self._steps if step[0] not in (_FROZEN, _SCALAR))
+        scalars = [step for step in self._steps if step[0] == _SCALAR]
+        self._scalar_names = tuple(p.name for _, p, _, _, _ in scalars)
+        self._scalar_positions = np.array([start for _, _, start, _, _ in scalars], dtype=np.intp)
+        # Every cell of a row is a float when every parameter is a float or a float vector (the race car's).
+        self._float_columns = _float_columns(self._parameters)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         # Rebuilt from its parameters: a checkpoint pickled before the derived tables existed loads too.
@@ -161,30 +168,43 @@ class SearchSpace:
 
     def decode(self, unit: Any) -> Params:
         """Params from a point of the free parameters' unit box; frozen ones at their initial values."""
+        vector = self._vector(unit)
+        clipped = np.minimum(np.maximum(vector, 0.0), 1.0)  # np.clip's arithmetic, without its Python layers
+        scaled = self._linear.from_unit(clipped)
+        scaled.flags.writeable = False  # a float vector's value is a view of it
+        return self._decoded(clipped, scaled, scaled[self._scalar_positions].tolist())
+
+    def decode_many(self, units: Sequence[Any]) -> list[Params]:
+        """:meth:`decode` of each point, the arithmetic done for all at once (a generation asked together)."""
+        if len(units) < 2:  # the arrays' set-up would cost more than it saves
+            return [self.decode(unit) for unit in units]
+        clipped = np.minimum(np.maximum(np.array([self._vector(unit) for unit in units]), 0.0), 1.0)
+        scaled = self._linear.from_unit(clipped)
+        scaled.flags.writeable = False
+        scalars = scaled[:, self._scalar_positions].tolist()
+        return [self._decoded(*point) for point in zip(clipped, scaled, scalars)]
+
+    def _vector(self, unit: Any) -> np.ndarray:
         vector = np.asarray(unit, dtype=float).reshape(-1)
         if vector.size != self._dimension:
             raise SpaceError(f"expected {self._dimension} coordinates, got {vector.size}")
-        vector = np.minimum(np.maximum(vector, 0.0), 1.0)  # np.clip's arithmetic, without its Python layers
-        linear = self._linear
-        scaled = linear.from_unit(vector)
+        return vector
+
+    def _decoded(self, unit: np.ndarray, scaled: np.ndarray, scalars: list[float]) -> Params:
+        """One point's Params from its clipped unit coordinates, their linear map and its linear floats' values."""
         values: dict[str, Any] = {}
-        position = 0
-        for p in self._parameters:
-            if p.name in self._frozen:
-                values.update(p.initial_values() if isinstance(p, Conditional) else {p.name: p.initial})
-                continue
-            end = position + p.width
-            if isinstance(p, Conditional):
-                values.update(p.decode(vector[position:end]))
-            elif p.name in linear.vectors:
-                array = scaled[position:end]
-                array.flags.writeable = False
-                values[p.name] = array
-            elif p.name in linear.scalars:
-                values[p.name] = float(scaled[position])
+        floats = iter(scalars)
+        for kind, p, start, end, fixed in self._steps:
+            if kind == _SCALAR:
+                values[p.name] = next(floats)
+            elif kind == _VECTOR:
+                values[p.name] = scaled[start:end]
+            elif kind == _FROZEN:
+                values.update(fixed)
+            elif kind == _CONDITIONAL:
+                values.update(p.decode(unit[start:end]))
             else:
-                values[p.name] = p.from_unit(vector[position:end])
-            position = end
+                values[p.name] = p.from_unit(unit[start:end])
         return Params(values, self._subspaces)
 
     def initial(self) -> Params:
@@ -211,24 +231,38 @@ class SearchSpace:
             for v in (p.row(params.values) if isinstance(p, Conditional) else p.flatten(params[p.name]))
         ]
 
+    def rows(self, params: Sequence[Params]) -> np.ndarray | list[list[Any]]:
+        """:meth:`row` of each of ``params``: the rows of one float array, filled column by column, when
+        every cell is a float (a space of floats and float vectors, the race car's); else lists."""
+        if self._float_columns is None:
+            return [self.row(q) for q in params]
+        cells = np.empty((len(params), self._float_columns[-1][2]))
+        for name, start, end in self._float_columns:
+            column = [q.values[name] for q in params]
+            if end - start == 1:
+                cells[:, start] = column
+            else:
+                cells[:, start:end] = column
+        return cells
+
     def unit(self, params: Params) -> np.ndarray:
         """The free coordinates mapped to the unit box, the normalised space for statistics."""
-        linear = self._linear
-        raw = np.empty(self._dimension)
-        position = 0
-        for p in self._free:
-            end = position + p.width
-            value = params[p.name]
-            if isinstance(p, Conditional):
-                raw[position:end] = p.encode(params.values)
-            elif p.name in linear.vectors:
-                raw[position:end] = value
-            elif p.name in linear.scalars:
-                raw[position] = value
+        return self.units([params])[0]
+
+    def units(self, params: Sequence[Params]) -> np.ndarray:
+        """:meth:`unit` of each of ``params``, as the rows of one array: a generation's, column by column."""
+        raw = np.empty((len(params), self._dimension))
+        if self._scalar_names:
+            raw[:, self._scalar_positions] = [[q.values[name] for name in self._scalar_names] for q in params]
+        for kind, p, start, end, _ in self._free_steps:
+            name = p.name
+            if kind == _VECTOR:
+                raw[:, start:end] = [q.values[name] for q in params]
+            elif kind == _CONDITIONAL:
+                raw[:, start:end] = [p.encode(q.values) for q in params]
             else:
-                raw[position:end] = p.unit(value)
-            position = end
-        return linear.to_unit(raw)
+                raw[:, start:end] = [p.unit(q.values[name]) for q in params]
+        return self._linear.to_unit(raw)
 
     def by_subspace(self, params: Params) -> dict[str, dict[str, Any]]:
         """Plain values grouped by subspace, for YAML and summaries."""
@@ -239,6 +273,42 @@ class SearchSpace:
             else:
                 grouped[p.subspace.value][p.name] = p.plain(params[p.name])
         return {k: v for k, v in grouped.items() if v}
+
+
+# How each parameter is decoded: held at its initial values, a conditional, a float vector or a
+# float mapped linearly (by _LinearMap, all at once), or any other by the parameter itself.
+_FROZEN, _CONDITIONAL, _VECTOR, _SCALAR, _OTHER = range(5)
+Step = tuple[int, Any, int, int, Mapping[str, Any]]  # kind, parameter, its coordinates start:end, frozen values
+
+
+def _steps(
+    parameters: Sequence[Parameter | Conditional], frozen: frozenset[str], linear: "_LinearMap",
+) -> tuple[Step, ...]:
+    """Every parameter's step of decoding, in order, with its slice of the free coordinates."""
+    steps: list[Step] = []
+    position = 0
+    for p in parameters:
+        if p.name in frozen:
+            steps.append((_FROZEN, p, position, position,
+                          p.initial_values() if isinstance(p, Conditional) else {p.name: p.initial}))
+            continue
+        end = position + p.width
+        kind = (_CONDITIONAL if isinstance(p, Conditional) else _VECTOR if p.name in linear.vectors
+                else _SCALAR if p.name in linear.scalars else _OTHER)
+        steps.append((kind, p, position, end, {}))
+        position = end
+    return tuple(steps)
+
+
+def _float_columns(parameters: Sequence[Parameter | Conditional]) -> tuple[tuple[str, int, int], ...] | None:
+    """Each parameter's columns start:end in a row, if every cell is a float; None if some are not."""
+    if not all(isinstance(p, (Float, FloatVector)) for p in parameters):
+        return None
+    columns, start = [], 0
+    for p in parameters:
+        columns.append((p.name, start, start + p.width))
+        start += p.width
+    return tuple(columns)
 
 
 class _LinearMap:

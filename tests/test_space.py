@@ -154,3 +154,30 @@ def test_decoding_a_whole_vector_gives_each_parameters_own_mapping(frozen):
         assert np.array_equal(space.unit(params), np.concatenate([p.unit(params[p.name]) for p in space.free]))
     assert not params["line"].flags.writeable
     assert space.row(pickle.loads(pickle.dumps(space)).decode(unit)) == space.row(params)
+
+
+@pytest.mark.parametrize("frozen", [[], ["control"]])
+@pytest.mark.parametrize("mixed", [True, False])
+def test_a_generation_decodes_and_maps_as_each_of_its_candidates(mixed, frozen):
+    # decode_many, units and rows work on a whole generation at once (column by column, a float
+    # array of the rows when every cell is a float): the numbers of decode, unit and row, one by one.
+    others = [Integer("laps", "control", 1, 9), Choice("mode", "decision", ("a", "b"))] if mixed else []
+    space = SearchSpace([
+        Float("mass", "physical", 0.5, 3.0), Float("gain", "control", 0.01, 100.0, log=True), *others,
+        FloatVector("line", "decision", 5, [0, -5, 1e-3, -1, 2], [1, 7, 2e3, 1, 3]),
+    ])
+    space = space.freeze(frozen) if frozen else space
+    units = np.random.default_rng(2).random((24, space.dimension)) * 1.2 - 0.1
+    generation = space.decode_many(list(units))
+    one_by_one = [space.decode(unit) for unit in units]
+    for params, alone in zip(generation, one_by_one, strict=True):
+        assert params.values.keys() == alone.values.keys()
+        for name, value in alone.values.items():
+            assert type(params[name]) is type(value) and np.array_equal(params[name], value), name
+    assert not generation[0]["line"].flags.writeable
+    assert np.array_equal(space.units(generation), np.array([space.unit(p) for p in one_by_one]))
+    rows = space.rows(generation)
+    assert isinstance(rows, list) is mixed
+    assert [list(row) for row in rows] == [space.row(p) for p in one_by_one]
+    with pytest.raises(SpaceError, match=f"expected {space.dimension} coordinates, got 2"):
+        space.decode_many([units[0], units[0][:2]])

@@ -71,6 +71,8 @@ class Optimizer(ABC):
     """
 
     takes_violations = False
+    #: Asked from the library by one ``_ask_many`` and decoded, not yet handed out.
+    _queued: tuple[Proposal, ...] = ()
 
     def __init__(self, space: SearchSpace) -> None:
         self.space = space
@@ -78,9 +80,13 @@ class Optimizer(ABC):
         self.told = 0
 
     def ask(self) -> Proposal:
-        token, free_values = self._ask()
+        if not self._queued:
+            asked = self._ask_many()
+            params = self.space.decode_many([point for _, point in asked])
+            self._queued = tuple(Proposal(token, p) for (token, _), p in zip(asked, params, strict=True))
+        proposal, self._queued = self._queued[0], self._queued[1:]
         self.asked += 1
-        return Proposal(token, self.space.decode(free_values))
+        return proposal
 
     def tell(self, proposal: Proposal, loss: float) -> None:
         if not math.isfinite(loss):
@@ -104,6 +110,14 @@ class Optimizer(ABC):
     @abstractmethod
     def _ask(self) -> tuple[Any, Any]:
         """Return a token for this candidate and its point in the free parameters' unit box."""
+
+    def _ask_many(self) -> list[tuple[Any, Any]]:
+        """Called when every candidate asked before is handed out: those the library has ready at once.
+
+        By default the one of ``_ask``; a backend whose library asks whole generations (pycma)
+        returns one batch of the loop's (``num_workers``), decoded together.
+        """
+        return [self._ask()]
 
     @abstractmethod
     def _tell(self, token: Any, loss: float) -> None:

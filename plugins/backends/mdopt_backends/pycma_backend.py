@@ -1,11 +1,11 @@
 """pycma as an optimiser backend: Hansen's reference CMA-ES over the unit box.
 
-A whole generation is asked from ``cma`` at once and handed out one candidate at a time;
-once all its losses are in, cma is told the generation. The box [0, 1] is handled by
-cma's own bound handling (its ``bounds`` option). cma draws its samples from NumPy's global
-RNG unless given a ``randn``; it is given :class:`SeededNormal`, a generator of its own, so
-the strategy (pickled whole into checkpoints) carries its RNG and no other use of NumPy's
-global RNG changes a run.
+A whole generation is asked from ``cma`` at once and handed out one of the loop's batches at
+a time (decoded together); once all its losses are in, cma is told the generation. The box
+[0, 1] is handled by cma's own bound handling (its ``bounds`` option). cma draws its samples
+from NumPy's global RNG unless given a ``randn``; it is given :class:`SeededNormal`, a
+generator of its own, so the strategy (pickled whole into checkpoints) carries its RNG and no
+other use of NumPy's global RNG changes a run.
 
 cma has no structure for a conditional parameter: it searches the conditional's coordinates in
 the box like any others (one for the option, in equal slices, and one for every sub-parameter
@@ -94,7 +94,7 @@ class PycmaOptimizer(mdopt.Optimizer):
         self._batch, self._budget = num_workers, budget
         self._before_ask: bytes | None = None  # the strategy pickled before its last ask (see __getstate__)
         self._generation: list[np.ndarray] = []  # asked from cma, in its order
-        self._handed = 0  # how many of the generation the loop has asked for
+        self._handed = 0  # how many of the generation are handed out
         self._losses: dict[int, float] = {}
 
     @property
@@ -126,14 +126,21 @@ class PycmaOptimizer(mdopt.Optimizer):
                 raise mdopt.OptimizerError("pycma asked again after resuming gave another generation")
 
     def _ask(self) -> tuple[Any, Any]:
+        return self._hand(1)[0]
+
+    def _ask_many(self) -> list[tuple[Any, Any]]:
+        return self._hand(self._batch)  # one of the loop's batches, decoded together
+
+    def _hand(self, count: int) -> list[tuple[int, np.ndarray]]:
+        """The next ``count`` of the generation (fewer at its end), asking cma for a new one once all are handed."""
         if self._handed == len(self._generation):
             popsize = self._es.popsize
             spans = popsize > self._batch or self._budget is None or self.asked + popsize > self._budget
             self._before_ask = pickle.dumps(self._es) if spans else None
             self._generation, self._handed, self._losses = list(self._es.ask()), 0, {}
-        index = self._handed
-        self._handed += 1
-        return index, self._generation[index]
+        start = self._handed
+        self._handed = min(start + count, len(self._generation))
+        return [(index, self._generation[index]) for index in range(start, self._handed)]
 
     def _tell(self, token: Any, loss: float) -> None:
         self._losses[token] = loss

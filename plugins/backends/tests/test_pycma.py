@@ -31,6 +31,16 @@ def test_a_whole_generation_is_asked_from_cma_at_once_and_told_whole(space):
     assert optimizer.native.countiter == 1  # told once all six were in
 
 
+def test_a_batch_of_the_loop_is_decoded_at_once_as_each_candidate_alone(space):
+    optimizer, alone = _pycma(space, num_workers=3, popsize=6), _pycma(space, num_workers=3, popsize=6)
+    first = optimizer.ask()
+    assert len(optimizer._queued) == 2  # the rest of the batch of 3, decoded with it
+    batch = [first, optimizer.ask(), optimizer.ask()]
+    points = [alone._ask()[1] for _ in range(3)]
+    assert [optimizer.space.row(p.params) for p in batch] == [space.row(space.decode(x)) for x in points]
+    assert [p.token for p in batch] == [0, 1, 2] and not optimizer._queued and optimizer.asked == 3
+
+
 @pytest.mark.parametrize(("num_workers", "popsize"), [(4, 12), (8, 16), (24, 24)])
 def test_cmas_own_population_is_rounded_up_to_whole_batches(space, num_workers, popsize):
     assert _pycma(space, num_workers=num_workers).native.popsize == popsize  # cma's own: 4 + 3 ln 7 = 9
