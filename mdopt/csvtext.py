@@ -7,12 +7,14 @@ whole list at once; only its notation differs, outside [1e-4, 1e16), where Pytho
 to an exponent (``1e-05``, orjson ``0.00001``): those few floats, and NaN and the
 infinities, are formatted by ``repr``. Every other cell is written as ``csv`` writes it:
 ``None`` empty, anything else by ``str`` (a float's ``str`` is its ``repr``), quoted when it
-holds a comma, a quote or a line break.
+holds a comma, a quote or a line break. A NumPy array in a row stands for its elements, as
+floats, each a cell (orjson writes a float64 array's digits as it writes the floats'): so a
+history's parameter block goes from a generation's array to text with no Python float made.
 
 No Python code runs per float cell: consecutive rows of one layout (the type of every cell,
-``map(type, row)`` at C speed) share its cut into runs of consecutive floats and the cells
-between them; a run of floats is one orjson call (the 106 parameters of a race-car row and
-its objective and loss are one run), and only the other cells are formatted one by one.
+``map(type, row)`` at C speed) share its cut into runs of consecutive floats, arrays and the
+other cells; a run of floats or an array is one orjson call, and only the other cells are
+formatted one by one.
 """
 
 from __future__ import annotations
@@ -21,12 +23,14 @@ from collections.abc import Iterable, Sequence
 from itertools import groupby
 from typing import Any
 
+import numpy as np
 import orjson
 
 # orjson's notation equals repr's for zero and for magnitudes in [1e-4, 1e16) (tests/test_csvtext.py);
 # outside them it writes an exponent or 0.0000..., and NaN and the infinities as null: these marks
 _MARKS = (b"e", b"n", b"0.0000")
-Runs = tuple[tuple[int, int, bool], ...]  # (start, end, all floats) of each run of a row's cells
+_FLOATS, _ARRAY, _OTHER = range(3)
+Runs = tuple[tuple[int, int, int], ...]  # (start, end, what) of each run of a row's cells
 
 
 def _cell(value: Any) -> bytes:
@@ -42,14 +46,15 @@ def _cell(value: Any) -> bytes:
 
 
 def _runs(kinds: tuple[type, ...]) -> Runs:
-    """The layout's runs of floats (exactly ``float``: a subclass is written by ``str``) and of other cells."""
-    runs: list[tuple[int, int, bool]] = []
+    """The layout's runs of floats (exactly ``float``: a subclass is written by ``str``), its arrays (one
+    each) and its runs of other cells."""
+    runs: list[tuple[int, int, int]] = []
     for i, kind in enumerate(kinds):
-        floats = kind is float
-        if runs and runs[-1][2] == floats:
-            runs[-1] = (runs[-1][0], i + 1, floats)
+        what = _FLOATS if kind is float else _ARRAY if kind is np.ndarray else _OTHER
+        if runs and runs[-1][2] == what != _ARRAY:
+            runs[-1] = (runs[-1][0], i + 1, what)
         else:
-            runs.append((i, i + 1, floats))
+            runs.append((i, i + 1, what))
     return tuple(runs)
 
 
@@ -58,7 +63,7 @@ def _suspect(text: bytes) -> bool:
     return b"e" in text or b"n" in text or b"0.0000" in text
 
 
-def _mended(text: bytes, values: Sequence[float]) -> bytes:
+def _mended(text: bytes, values: Sequence[float] | np.ndarray) -> bytes:
     """One row's run of floats, orjson's ``text`` of it with ``repr``'s for every cell that holds a mark of _suspect.
 
     ``repr`` is always right, so a cell marked needlessly (``10.00001``) costs only time.
@@ -70,7 +75,7 @@ def _mended(text: bytes, values: Sequence[float]) -> bytes:
         at = text.find(mark)
         while at >= 0:
             i = text.count(b",", 0, at)
-            cells[i] = repr(values[i]).encode()
+            cells[i] = repr(float(values[i])).encode()
             at = text.find(mark, at + 1)
     return b",".join(cells)
 
@@ -87,12 +92,17 @@ def csv_bytes(rows: Iterable[Sequence[Any]]) -> bytes:
         runs = layouts.get(kinds) or layouts.setdefault(kinds, _runs(kinds))
         for row in group:
             cells: list[bytes] = []
-            for start, end, floats in runs:
-                if floats:
+            for start, end, what in runs:
+                if what == _FLOATS:
                     run = row[start:end]
                     cells.append(_mended(orjson.dumps(run)[1:-1], run))
+                elif what == _ARRAY:
+                    array = np.ascontiguousarray(row[start], dtype=np.float64).reshape(-1)
+                    if array.size:
+                        cells.append(_mended(orjson.dumps(array, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1], array))
                 else:
                     cells += [_cell(value) for value in row[start:end]]
             line = b",".join(cells)
-            lines.append(b'""' if line == b"" and len(row) == 1 else line)  # as csv marks a lone empty field
+            # as csv marks a lone empty field (a run of floats or an array is never empty text)
+            lines.append(b'""' if line == b"" and len(cells) == 1 else line)
     return b"".join(line + b"\r\n" for line in lines)

@@ -112,16 +112,21 @@ class HistoryWriter(Observer):
             raise ResumeError(f"{self.path} has {len(rows) - 1} rows but the checkpoint needs {keep}")
         return rows[1 : keep + 1]  # rows past the checkpoint belong to a generation that is run again
 
-    def row(self, evaluation: Evaluation) -> list[Any]:
-        """The row's cells; ``csv`` writes a Python float as its shortest exact text (``repr``)."""
-        candidate, outcome = evaluation.candidate, evaluation.outcome
-        metrics = [outcome.metrics.get(name, math.nan) for name in self.metrics]
-        row = [
-            candidate.generation, candidate.index, *self.space.row(candidate.params), outcome.objective,
-            evaluation.loss, _flag(outcome.feasible), _flag(outcome.failed), outcome.reason, *metrics, candidate.seed,
-            outcome.wall_time,
-        ]
-        return row + list(evaluation.violations) if self.constrained else row
+    def rows(self, evaluations: Sequence[Evaluation]) -> list[list[Any]]:
+        """A generation's rows of cells; its parameters' cells in one float array where the space allows
+        (:meth:`SearchSpace.rows`), which ``csv_bytes`` writes as its elements, as ``csv`` writes floats."""
+        blocks = self.space.rows([e.candidate.params for e in evaluations])
+        rows = []
+        for evaluation, block in zip(evaluations, blocks):
+            candidate, outcome = evaluation.candidate, evaluation.outcome
+            metrics = [outcome.metrics.get(name, math.nan) for name in self.metrics]
+            row = [
+                candidate.generation, candidate.index, *(block if isinstance(block, list) else [block]),
+                outcome.objective, evaluation.loss, _flag(outcome.feasible), _flag(outcome.failed), outcome.reason,
+                *metrics, candidate.seed, outcome.wall_time,
+            ]
+            rows.append(row + list(evaluation.violations) if self.constrained else row)
+        return rows
 
     def _append(self, rows: Iterable[Sequence[Any]]) -> None:
         """Append whole rows; on a failure (a full disk) cut the file back to the rows before them."""
@@ -141,7 +146,7 @@ class HistoryWriter(Observer):
         while (evaluations := self._queue.get()) is not None:
             try:
                 if self._error is None:
-                    self._append(self.row(e) for e in evaluations)
+                    self._append(self.rows(evaluations))
             except Exception as error:  # a full disk, or a bug: the loop's thread raises it
                 self._error = error
             finally:

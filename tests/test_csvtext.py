@@ -50,3 +50,13 @@ def test_a_history_like_generation_matches():
                  1, 1e-7])
     assert csv_bytes(rows) == _reference(rows)
     assert csv_bytes([]) == b""
+
+
+def test_an_array_in_a_row_is_written_as_its_elements():
+    values = np.array(_floats(np.random.default_rng(2), 20_000))
+    matrix = values[: 97 * (values.size // 97)].reshape(-1, 97)
+    rows = [[i, row, "x", float(row[0]), row[:3]] for i, row in enumerate(matrix)]  # rows of a matrix: views
+    rows += [[np.array([]), None], [np.array([])], [np.arange(3)], [np.float32(0.1) * np.ones(2), np.nan]]
+    expanded = [[v for cell in row for v in (cell.astype(float).tolist() if isinstance(cell, np.ndarray) else [cell])]
+                for row in rows]
+    assert csv_bytes(rows) == _reference(expanded)
