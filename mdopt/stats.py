@@ -53,10 +53,19 @@ class GenerationStats:
 
 
 def covariance_norm(points: np.ndarray) -> float:
-    """Frobenius norm of the sample covariance of the rows of ``points`` (NaN for < 2 rows)."""
-    if points.shape[0] < 2:
+    """Frobenius norm of the sample covariance of the rows of ``points`` (NaN for < 2 rows).
+
+    The covariance is XᵀX / (n - 1) for the n centred rows X, and ‖XᵀX‖ = ‖XXᵀ‖ (the same
+    singular values), so the smaller product is formed: a generation of 24 in 106 dimensions
+    takes a 24 × 24 product instead of 106 × 106, a quarter of the work (the same norm to
+    about 1e-15, not to the last bit).
+    """
+    count, dimension = np.shape(points)
+    if count < 2:
         return math.nan
-    return float(np.linalg.norm(np.atleast_2d(np.cov(points, rowvar=False))))
+    centred = points - points.mean(axis=0)
+    product = centred @ centred.T if count < dimension else centred.T @ centred
+    return float(np.linalg.norm(product)) / (count - 1)
 
 
 def covariance_norms(points: np.ndarray, labels: np.ndarray) -> np.ndarray:

@@ -148,3 +148,10 @@ def test_covariance_norm_shrinks_as_cma_converges(tmp_path, make_config):
     assert np.mean(norms[-3:]) < 0.5 * np.mean(norms[:3])
     assert math.isnan(covariance_norm(np.zeros((1, 3))))
     assert covariance_norm(np.array([[0.0, 0.0], [1.0, 1.0]])) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("shape", [(24, 106), (106, 24), (2, 1), (5, 5)])
+def test_covariance_norm_is_the_norm_of_numpys_covariance(shape):
+    points = np.random.default_rng(0).uniform(0.2, 0.4, shape)
+    expected = np.linalg.norm(np.atleast_2d(np.cov(points, rowvar=False)))
+    assert covariance_norm(points) == pytest.approx(expected, rel=1e-12)
