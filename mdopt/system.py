@@ -61,8 +61,11 @@ class Outcome:
         object.__setattr__(self, "metrics", {str(k): float(v) for k, v in self.metrics.items()})
 
     def timed(self, seconds: float) -> "Outcome":
-        """This outcome with its wall time (``dataclasses.replace`` costs several µs, once per evaluation)."""
-        return Outcome(self.objective, self.feasible, self.metrics, self.penalty, self.reason, self.failed, seconds)
+        """This outcome with its wall time: a copy of its fields, checked once already (``dataclasses.replace``
+        and the constructor check them again, several µs once per evaluation)."""
+        timed = object.__new__(Outcome)
+        timed.__dict__.update(self.__dict__, wall_time=seconds)
+        return timed
 
     @classmethod
     def infeasible(
