@@ -9,7 +9,7 @@ choice named ``NA``, say) stays text.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,18 +24,18 @@ class HistoryTable:
     """Every column of one history, by name, as numpy arrays of the type pyarrow found."""
 
     path: Path
-    names: tuple[str, ...]
     _columns: Mapping[str, np.ndarray]
     rows: int
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._columns)
 
     def __len__(self) -> int:
         return self.rows
 
     def __contains__(self, name: object) -> bool:
         return name in self._columns
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self.names)
 
     def numbers(self, name: str) -> np.ndarray:
         """The column as floats, NaN where a cell is empty (flags as 0 and 1)."""
@@ -116,7 +116,7 @@ def read_table(path: Path) -> HistoryTable:
     columns = {name: _numpy(table.column(name)) for name in table.column_names}
     if len(columns) != len(table.column_names):
         raise ConfigError(f"{path} repeats a column name in its header")
-    return HistoryTable(path, tuple(table.column_names), columns, table.num_rows)
+    return HistoryTable(path, columns, table.num_rows)
 
 
 def _numpy(column: Any) -> np.ndarray:

@@ -86,7 +86,7 @@ class ParetoWriter(Observer):
 def judged(table: HistoryTable, goals: Goals) -> tuple[np.ndarray, np.ndarray]:
     """Every evaluation's objectives (own units, a row each) from a run's history, and whether it
     is on the front's side: feasible, within every constraint, every objective known."""
-    values = np.column_stack([table.numbers(name) for name in goals.names]).reshape(len(table), len(goals.names))
+    values = np.column_stack([table.numbers(name) for name in goals.names])
     kept = table.flags("feasible") & np.all(np.isfinite(values), axis=1)
     for constraint in goals.constraints:
         kept &= table.numbers(f"violation.{constraint.name}") == 0.0

@@ -70,12 +70,7 @@ def covariance_norm(points: np.ndarray) -> float:
 
 def covariance_norms(points: np.ndarray, labels: np.ndarray) -> np.ndarray:
     """:func:`covariance_norm` of the rows of each label (each generation of a history), for the
-    labels in sorted order, computed for all generations of one size at once.
-
-    The Frobenius norm of ``Xc.T @ Xc`` equals that of the much smaller ``Xc @ Xc.T`` (``Xc``
-    the centred rows), so a generation of 24 candidates in 106 dimensions costs a 24 × 24
-    product instead of ``np.cov``'s 106 × 106.
-    """
+    labels in sorted order: the generations of one size at once, each from its n × n product XXᵀ."""
     order = np.argsort(labels, kind="stable")
     _, starts, counts = np.unique(labels[order], return_index=True, return_counts=True)
     norms = np.full(starts.size, math.nan)
