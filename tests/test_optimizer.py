@@ -99,6 +99,7 @@ def test_same_seed_same_proposals():
 
 
 def test_cma_speed_up_changes_no_number_through_restarts_and_pickling():
+    """mdopt's CMA (cached, and driven directly over the flat box) asks what Nevergrad's own CMA asks."""
     import pickle
 
     import nevergrad as ng
@@ -115,7 +116,7 @@ def test_cma_speed_up_changes_no_number_through_restarts_and_pickling():
             ours = pickle.loads(pickle.dumps(ours))  # as a checkpoint and a resume do
         asked, expected = [ours.ask() for _ in range(4)], [plain.ask() for _ in range(4)]
         for proposal, candidate in zip(asked, expected, strict=True):
-            assert np.array_equal(proposal.token.value, candidate.value)
+            assert proposal.params == space.decode(candidate.value)
             loss = float(np.sum((candidate.value - 0.3) ** 2))
             ours.tell(proposal, loss)
             plain.tell(candidate, loss)

@@ -123,6 +123,7 @@ class NevergradOptimizer(Optimizer):
 
             set_population(self._optimizer, spec.popsize, num_workers)
         self._sped_up = False
+        self._direct = None
         self.takes_violations = goals is not None and bool(goals.constraints)
         self._multi = goals is not None and goals.multi
         if self._multi:
@@ -133,10 +134,19 @@ class NevergradOptimizer(Optimizer):
 
             upper = np.array(goals.reference) * np.array(goals.signs)
             self._optimizer.tell(ng.p.MultiobjectiveReference(), upper)
+        if not self._multi and not self.takes_violations:
+            from .nevergrad_direct import DirectCMA, drives
+
+            if drives(self._optimizer):
+                self._direct = DirectCMA(self._optimizer)
 
     @property
     def native(self) -> Any:
-        """The underlying ``nevergrad`` optimiser, for inspection."""
+        """The underlying ``nevergrad`` optimiser, for inspection.
+
+        For a plain CMA over the flat box, driven by :class:`~.nevergrad_direct.DirectCMA`, its
+        strategy and counters are the run's but its archive and bests stay empty.
+        """
         return self._optimizer
 
     def close(self) -> None:
@@ -159,7 +169,10 @@ class NevergradOptimizer(Optimizer):
         restore_verbosity(self._optimizer)
 
     def _ask(self) -> tuple[Any, Any]:
+        direct = self.__dict__.get("_direct")  # absent from checkpoints of before it
         try:
+            if direct is not None:
+                return direct.ask()
             candidate = self._optimizer.ask()
         except Exception as error:  # a bug inside the library, named rather than dumped
             raise OptimizerError(f"Nevergrad's {self.name} failed in ask: {type(error).__name__}: {error}") from error
@@ -171,8 +184,12 @@ class NevergradOptimizer(Optimizer):
         return candidate, unit_point(self.space, candidate)
 
     def _tell(self, token: Any, loss: float) -> None:
+        direct = self.__dict__.get("_direct")
         try:
-            self._optimizer.tell(token, loss)
+            if direct is not None:
+                direct.tell(token, loss)
+            else:
+                self._optimizer.tell(token, loss)
         except Exception as error:
             raise OptimizerError(f"Nevergrad's {self.name} failed in tell: {type(error).__name__}: {error}") from error
 
