@@ -1,7 +1,7 @@
 """Nevergrad's CMA driven without a Nevergrad ``Parameter`` per candidate: the same numbers at a quarter of the cost.
 
 Over the flat unit box (``nevergrad_space.parametrization`` without a choice), Nevergrad's
-``ask`` and ``tell`` for its plain CMA spend about four fifths of their time on the generic
+``ask`` and ``tell`` for its plain CMA spend more than four fifths of their time on the generic
 machinery around the strategy: a child ``Parameter`` per candidate (copied, frozen,
 checked against constraints there are none of), and an archive of every told point with
 its running best, which only Nevergrad's ``recommend`` reads (mdopt keeps its own best).
