@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .nevergrad_cma import CachedCMA
+from .nevergrad_cma import CachedCMA, speed_up
 
 _LOSS_CEILING = 5.0e20  # Nevergrad's tell clips a loss at this (and warns)
 
@@ -81,8 +81,7 @@ class DirectCMA:
 
     def __init__(self, optimizer: Any) -> None:
         inner = _inner(optimizer)
-        if type(inner) is not CachedCMA:
-            inner.__class__ = CachedCMA
+        speed_up(optimizer)  # the inner CMA, made by _inner, becomes a CachedCMA in place
         self._cma = inner
         self._counted = (optimizer, inner) if inner is not optimizer else (inner,)  # each keeps num_ask and num_tell
         root = inner.parametrization
@@ -112,10 +111,9 @@ class DirectCMA:
         once gives each sample's own bits.
         """
         inside = self._sigma * (samples + self._reduced_init)
-        out = (inside < self._lower) | (inside > self._upper)
+        rows = ((inside < self._lower) | (inside > self._upper)).any(axis=1)  # Nevergrad bounces a whole row
         values = inside
-        if out.any():
-            rows = out.any(axis=1)
+        if rows.any():
             clipped = np.clip(inside[rows], self._lower, self._upper)
             values = inside.copy()
             values[rows] = np.clip(2 * clipped - inside[rows], self._lower, self._upper)
