@@ -20,13 +20,13 @@ import functools
 import math
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from mdopt import Candidate, ConfigError, Outcome, SearchSpace, SpaceError, SystemSetup
+from mdopt import Candidate, ConfigError, Outcome, Params, SearchSpace, SpaceError, SystemSetup
 
 from .actuation import SimProfile
 from .controllers import ControllerConfig
@@ -288,7 +288,7 @@ def setup(config: Mapping[str, Any]) -> SystemSetup:
     space = SearchSpace.from_table({**table, **control})
     return SystemSetup(
         space=space,
-        make_evaluator=_Factory(settings),
+        make_evaluator=_Factory(settings, warm_up=space.initial()),
         metrics=METRICS,
         objective_label=f"time for {settings.laps} laps [s]",
         artifacts=lambda best, run_dir: best_artifacts(settings, best.candidate.params, run_dir),
@@ -352,12 +352,25 @@ def _warn(message: str) -> None:
 
 @dataclass(frozen=True)
 class _Factory:
-    """Builds the evaluator in each worker (a picklable callable)."""
+    """Builds the evaluator in each worker (a picklable callable), warmed up by one evaluation.
+
+    The compiled simulator loads from numba's cache at its first call, about 0.3 s.
+    Evaluating ``warm_up`` (the space's initial point; its outcome is dropped) puts that into
+    the worker's start, not into its first candidate: the first generation then waits for no
+    straggler, and ``eval_timeout`` times simulation only.
+    """
 
     settings: RacecarSettings
+    warm_up: Params | None = field(default=None, compare=False)
 
     def __call__(self) -> RacecarEvaluator:
-        return RacecarEvaluator(self.settings)
+        evaluator = RacecarEvaluator(self.settings)
+        if self.warm_up is not None:
+            try:
+                evaluator.evaluate(Candidate(-1, -1, self.warm_up, 0))
+            except Exception:  # noqa: BLE001, S110  # dropped with its outcome; a candidate failing so is recorded
+                pass
+        return evaluator
 
 
 def _check_names(table: Mapping[str, Any], expected: tuple[str, ...], where: str) -> None:
