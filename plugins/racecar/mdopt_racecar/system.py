@@ -361,15 +361,14 @@ class _Factory:
     """
 
     settings: RacecarSettings
-    warm_up: Params | None = field(default=None, compare=False)
+    warm_up: Params = field(compare=False)
 
     def __call__(self) -> RacecarEvaluator:
         evaluator = RacecarEvaluator(self.settings)
-        if self.warm_up is not None:
-            try:
-                evaluator.evaluate(Candidate(-1, -1, self.warm_up, 0))
-            except Exception:  # noqa: BLE001, S110  # dropped with its outcome; a candidate failing so is recorded
-                pass
+        try:
+            evaluator.evaluate(Candidate(-1, -1, self.warm_up, 0))
+        except Exception:  # noqa: BLE001, S110  # dropped with its outcome; a candidate failing so is recorded
+            pass
         return evaluator
 
 
