@@ -2,10 +2,11 @@
 
 A whole generation is asked from ``cma`` at once and handed out one of the loop's batches at
 a time (decoded together); once all its losses are in, cma is told the generation. The box
-[0, 1] is handled by cma's own bound handling (its ``bounds`` option). cma draws its samples
-from NumPy's global RNG unless given a ``randn``; it is given :class:`SeededNormal`, a
-generator of its own, so the strategy (pickled whole into checkpoints) carries its RNG and no
-other use of NumPy's global RNG changes a run.
+[0, 1] is handled by cma's own bound handling (its ``bounds`` option), made cheaper by
+:mod:`.pycma_bounds` with the same numbers. cma draws its samples from NumPy's global RNG
+unless given a ``randn``; it is given :class:`SeededNormal`, a generator of its own, so the
+strategy (pickled whole into checkpoints) carries its RNG and no other use of NumPy's global
+RNG changes a run.
 
 cma has no structure for a conditional parameter: it searches the conditional's coordinates in
 the box like any others (one for the option, in equal slices, and one for every sub-parameter
@@ -21,6 +22,8 @@ from typing import Any
 import numpy as np
 
 import mdopt
+
+from .pycma_bounds import BoxedStrategy, FastBoundTransform
 
 NAME = "CMA"
 
@@ -73,7 +76,7 @@ class PycmaOptimizer(mdopt.Optimizer):
         if spec.name != NAME:
             raise mdopt.ConfigError(f"unknown pycma optimizer {spec.name!r}; choose one of: {NAME}")
         known = cma.CMAOptions()
-        options: dict[str, Any] = {"bounds": [0.0, 1.0], "verbose": -9}
+        options: dict[str, Any] = {"bounds": [0.0, 1.0], "verbose": -9, "BoundaryHandler": FastBoundTransform}
         for key, value in (spec.options or {}).items():
             if key in ("bounds", "randn", "seed", "popsize"):
                 raise mdopt.ConfigError(f"optimizer.options.{key} is set by mdopt for pycma; leave it out")
@@ -85,10 +88,10 @@ class PycmaOptimizer(mdopt.Optimizer):
         x0, sigma0 = space.unit(space.initial()), spec.sigma0 or SIGMA0
         popsize = _popsize(spec, num_workers)
         if popsize is None:
-            own = cma.CMAEvolutionStrategy(x0, sigma0, {**options, "randn": SeededNormal(seed)}).popsize
+            own = BoxedStrategy(x0, sigma0, {**options, "randn": SeededNormal(seed)}).popsize
             popsize = num_workers * -(-own // num_workers)
         try:
-            self._es = cma.CMAEvolutionStrategy(x0, sigma0, {**options, "popsize": popsize, "randn": SeededNormal(seed)})
+            self._es = BoxedStrategy(x0, sigma0, {**options, "popsize": popsize, "randn": SeededNormal(seed)})
         except (TypeError, ValueError) as error:  # a value cma refuses
             raise mdopt.ConfigError(f"pycma refused its options {spec.options}: {error}") from error
         self._batch, self._budget = num_workers, budget
