@@ -17,7 +17,7 @@ evaluations' own CPU time, per evaluation; the CPU clock, since
 on a shared machine the wall clock mostly measures the waiting for a core. Beside each
 backend, its library's bare ask/tell loop over the same box (where there is one here:
 Nevergrad's and cma's), in CPU time too, measured in the same repeats: what the library
-itself costs. For pycma also that loop with the bound transformation the backend gives cma
+itself costs. For pycma also that loop with the handling of the box the backend gives cma
 (``mdopt_backends.pycma_bounds``: the same numbers, fewer NumPy calls): the floor of its head.
 
     python benchmarks/bench_loop.py --head [--budget 2400] [--repeats 3] [--num-workers 24] [--backends pycma:CMA ...]
@@ -129,10 +129,10 @@ def head_seconds(budget: int, backend: str, name: str, workdir: Path, num_worker
     return (cpu1 - cpu0 - (evaluating1 - evaluating0)) / (done1 - done0)
 
 
-def bare_seconds(budget: int, backend: str, num_workers: int, backends_repair: bool = False) -> float | None:
+def bare_seconds(budget: int, backend: str, num_workers: int, backends_box: bool = False) -> float | None:
     """The library's own ask/tell loop over the race car's unit box, per evaluation (None: not measured here).
 
-    ``backends_repair``: pycma's loop with the bound transformation the backend gives cma
+    ``backends_box``: pycma's loop with the handling of the box the backend gives cma
     (:mod:`mdopt_backends.pycma_bounds`, the same numbers) instead of cma's own.
     """
     x0 = np.full(sum(p.get("size", 1) for p in RACECAR_PARAMS.values()), 0.5)
@@ -150,12 +150,13 @@ def bare_seconds(budget: int, backend: str, num_workers: int, backends_repair: b
     elif backend == "pycma":
         import cma
         from mdopt_backends.pycma_backend import SIGMA0  # the backend's default step
-        from mdopt_backends.pycma_bounds import FastBoundTransform
+        from mdopt_backends.pycma_bounds import BoxedStrategy, FastBoundTransform
 
         options = {"bounds": [0.0, 1.0], "verbose": -9, "popsize": num_workers, "seed": 1}
-        if backends_repair:
-            options["BoundaryHandler"] = FastBoundTransform
-        es = cma.CMAEvolutionStrategy(x0, SIGMA0, options)
+        strategy = cma.CMAEvolutionStrategy
+        if backends_box:
+            options["BoundaryHandler"], strategy = FastBoundTransform, BoxedStrategy
+        es = strategy(x0, SIGMA0, options)
         start = time.process_time()
         for _ in range(budget // num_workers):
             asked = es.ask()
@@ -183,7 +184,7 @@ def head_costs(budget: int, repeats: int, num_workers: int, backends: list[str],
     print(f"head CPU time per evaluation: 106 dimensions, budget {budget}, batch {num_workers}, median of {repeats}")
     head: dict[str, list[float]] = {both: [] for both in backends}
     bare: dict[str, list[float]] = {both: [] for both in backends}
-    repaired: list[float] = []  # pycma's bare loop with the backend's bound transformation
+    boxed: list[float] = []  # pycma's bare loop with the backend's handling of the box
     with one_native_thread():  # as the head runs its loop (mdopt/run.py), the bare loops too
         for _ in range(repeats):  # the backends in turn within each repeat, as the VM's speed drifts
             for both in backends:
@@ -193,16 +194,15 @@ def head_costs(budget: int, repeats: int, num_workers: int, backends: list[str],
                 if floor is not None:
                     bare[both].append(floor)
                 if backend == "pycma" and name == "CMA":
-                    repaired.append(bare_seconds(budget, backend, num_workers, backends_repair=True))
+                    boxed.append(bare_seconds(budget, backend, num_workers, backends_box=True))
     print(f"{'backend:optimiser':<24}{'head':>10}{'bare ask/tell':>15}{'head / bare':>13}")
     for both in backends:
         floor = f"{1000.0 * statistics.median(bare[both]):>12.3f} ms" if bare[both] else f"{'-':>15}"
         ratio = f"{statistics.median(h / b for h, b in zip(head[both], bare[both])):>13.2f}" if bare[both] else ""
         print(f"{both:<24}{1000.0 * statistics.median(head[both]):>7.3f} ms{floor}{ratio}", flush=True)
-    if repaired:
-        own = bare.get("pycma:CMA") or repaired
-        print(f"pycma's bare ask/tell with the backend's bound transformation: {1000.0 * statistics.median(repaired):.3f} ms, "
-              f"{statistics.median(r / b for r, b in zip(repaired, own)):.2f}× cma's own")
+    if boxed:
+        print(f"pycma's bare ask/tell with the backend's handling of the box: {1000.0 * statistics.median(boxed):.3f} ms, "
+              f"{statistics.median(r / b for r, b in zip(boxed, bare['pycma:CMA'])):.2f}× with cma's own")
 
 
 def main() -> None:

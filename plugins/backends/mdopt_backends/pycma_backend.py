@@ -23,8 +23,6 @@ import numpy as np
 
 import mdopt
 
-from .pycma_bounds import BoxedStrategy, FastBoundTransform
-
 NAME = "CMA"
 
 # The initial step in the unit box, about Nevergrad's CMA's on a bounded box (mdopt's
@@ -72,6 +70,8 @@ class PycmaOptimizer(mdopt.Optimizer):
     ) -> None:
         super().__init__(space)
         import cma
+
+        from .pycma_bounds import BoxedStrategy, FastBoundTransform
 
         if spec.name != NAME:
             raise mdopt.ConfigError(f"unknown pycma optimizer {spec.name!r}; choose one of: {NAME}")
