@@ -53,7 +53,7 @@ def test_an_unchanged_solution_comes_back_as_the_same_array_and_a_changed_one_as
     assert ours.repair(in_place, copy_if_changed=False) is in_place and np.array_equal(in_place, ours.repair(outside))
 
 
-def test_what_it_cannot_vouch_for_goes_to_cmas_code():
+def test_infinities_nan_lists_integers_and_another_length_get_cmas_values():
     ours, theirs = FastBoundTransform([0.0, 1.0]), BoundTransform([0.0, 1.0])
     with np.errstate(invalid="ignore"):  # cma's own shift of an infinite coordinate
         for x in ([0.5, 2.0, -1.0], np.array([0.5, np.inf, 0.2]), np.array([0.5, np.nan, 3.0]), np.arange(3)):
