@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import difflib
 import pickle
+import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -56,6 +58,27 @@ def _popsize(spec: mdopt.OptimizerSpec, num_workers: int) -> int | None:
     return popsize
 
 
+def _checked_options(given: Mapping[str, Any], known: set[str], handlers: Mapping[str, Any]) -> dict[str, Any]:
+    """The config's options for cma, each one checked; a box handler (``BoundaryHandler``) given by name."""
+    options = {}
+    for key, value in given.items():
+        if key in ("bounds", "randn", "seed", "popsize"):
+            raise mdopt.ConfigError(f"optimizer.options.{key} is set by mdopt for pycma; leave it out")
+        if key not in known:
+            close = difflib.get_close_matches(key, sorted(known), n=3, cutoff=0.6)
+            hint = f"did you mean {', '.join(close)}? " if close else ""
+            raise mdopt.ConfigError(f"pycma has no option {key!r}; {hint}cma.CMAOptions() lists all {len(known)}")
+        if key == "BoundaryHandler":
+            if not isinstance(value, str) or value not in handlers:
+                raise mdopt.ConfigError(
+                    f"optimizer.options.BoundaryHandler={value!r} is not one of cma's box handlers; "
+                    f"choose one of: {', '.join(handlers)}"
+                )
+            value = handlers[value]
+        options[key] = value
+    return options
+
+
 class PycmaOptimizer(mdopt.Optimizer):
     """cma's ``CMAEvolutionStrategy`` over the free parameters' unit box, started at their initial values.
 
@@ -75,25 +98,29 @@ class PycmaOptimizer(mdopt.Optimizer):
 
         if spec.name != NAME:
             raise mdopt.ConfigError(f"unknown pycma optimizer {spec.name!r}; choose one of: {NAME}")
-        known = cma.CMAOptions()
-        options: dict[str, Any] = {"bounds": [0.0, 1.0], "verbose": -9, "BoundaryHandler": FastBoundTransform}
-        for key, value in (spec.options or {}).items():
-            if key in ("bounds", "randn", "seed", "popsize"):
-                raise mdopt.ConfigError(f"optimizer.options.{key} is set by mdopt for pycma; leave it out")
-            if key not in known:
-                close = difflib.get_close_matches(key, list(known), n=3, cutoff=0.6)
-                hint = f"did you mean {', '.join(close)}? " if close else ""
-                raise mdopt.ConfigError(f"pycma has no option {key!r}; {hint}cma.CMAOptions() lists all {len(known)}")
-            options[key] = value
+        # cma's own box handlers by name (cma itself reads only BoundTransform's from text);
+        # BoundTransform, cma's default, made cheaper
+        handlers = {"BoundTransform": FastBoundTransform, "BoundPenalty": cma.BoundPenalty}
+        options = {"bounds": [0.0, 1.0], "verbose": -9, "BoundaryHandler": FastBoundTransform,
+                   **_checked_options(spec.options or {}, set(cma.CMAOptions()), handlers)}
+
+        def strategy(more: dict[str, Any]) -> Any:
+            # cma warns before it fails on a value it cannot read: the warnings are shown only if it does not fail
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                try:
+                    built = BoxedStrategy(x0, sigma0, {**options, **more, "randn": SeededNormal(seed)})
+                except (TypeError, ValueError, AttributeError, KeyError) as error:  # a value cma refuses
+                    raise mdopt.ConfigError(f"pycma refused its options {spec.options}: {error}") from None
+            for warning in caught:
+                warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
+            return built
+
         x0, sigma0 = space.unit(space.initial()), spec.sigma0 or SIGMA0
         popsize = _popsize(spec, num_workers)
         if popsize is None:
-            own = BoxedStrategy(x0, sigma0, {**options, "randn": SeededNormal(seed)}).popsize
-            popsize = num_workers * -(-own // num_workers)
-        try:
-            self._es = BoxedStrategy(x0, sigma0, {**options, "popsize": popsize, "randn": SeededNormal(seed)})
-        except (TypeError, ValueError) as error:  # a value cma refuses
-            raise mdopt.ConfigError(f"pycma refused its options {spec.options}: {error}") from error
+            popsize = num_workers * -(-strategy({}).popsize // num_workers)
+        self._es = strategy({"popsize": popsize})
         self._batch, self._budget = num_workers, budget
         self._before_ask: bytes | None = None  # the strategy pickled before its last ask (see __getstate__)
         self._generation: list[np.ndarray] = []  # asked from cma, in its order

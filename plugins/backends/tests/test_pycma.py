@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+import warnings
 
 import numpy as np
 import pytest
@@ -57,6 +58,26 @@ def test_popsize_and_sigma0_reach_cma(space):
     assert _pycma(space, sigma0=0.1).native.sigma0 == 0.1 and _pycma(space).native.sigma0 == SIGMA0
 
 
+def test_cmas_box_handlers_are_taken_by_name(space):
+    from cma import BoundPenalty
+    from mdopt_backends.pycma_bounds import FastBoundTransform
+
+    assert type(_pycma(space).native.boundary_handler) is FastBoundTransform
+    assert type(_pycma(space, options={"BoundaryHandler": "BoundTransform"}).native.boundary_handler) is FastBoundTransform
+    assert type(_pycma(space, options={"BoundaryHandler": "BoundPenalty"}).native.boundary_handler) is BoundPenalty
+
+
+def test_cmas_warnings_are_shown_only_when_it_takes_the_options(space):
+    with warnings.catch_warnings(record=True) as shown:
+        warnings.simplefilter("always")
+        _pycma(space, options={"maxstd": 1e-4, "verbose": 1})  # cma warns of the steps it cut, at verbose 1
+    assert any("Sampling standard deviation" in str(warning.message) for warning in shown)
+    with warnings.catch_warnings(record=True) as caught, pytest.raises(mdopt.ConfigError, match="refused"):
+        warnings.simplefilter("always")
+        _pycma(space, options={"CMA_diagonal": "sometimes"})  # cma warns that it cannot read it, then fails
+    assert not caught
+
+
 def test_same_seed_same_candidates_whatever_numpys_global_rng(space, drive):
     np.random.seed(1)
     first = drive(_pycma(space, seed=3), 5, 4)
@@ -87,6 +108,12 @@ def test_cma_converges_on_the_bowl(drive):
         ("CMA", {"popsize": 10}, r"^optimizer.popsize=10 is not a multiple of num_workers=4: .*; use 12$"),
         ("CMA", {"options": {"bounds": [0, 2]}}, r"^optimizer.options.bounds is set by mdopt for pycma; leave it out$"),
         ("CMA", {"options": {"CMA_nope": 1}}, r"^pycma has no option 'CMA_nope'"),
+        ("CMA", {"options": {"BoundaryHandler": "BoundNope"}}, (
+            r"^optimizer.options.BoundaryHandler='BoundNope' is not one of cma's box handlers; "
+            r"choose one of: BoundTransform, BoundPenalty$"
+        )),
+        ("CMA", {"options": {"BoundaryHandler": [1]}}, r"^optimizer.options.BoundaryHandler=\[1\] is not one of"),
+        ("CMA", {"options": {"CMA_diagonal": "sometimes"}}, r"^pycma refused its options .*CMA_diagonal"),
     ],
 )
 def test_bad_settings_are_named_in_one_line(space, name, settings, message):
