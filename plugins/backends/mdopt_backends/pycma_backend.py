@@ -103,6 +103,7 @@ class PycmaOptimizer(mdopt.Optimizer):
         handlers = {"BoundTransform": FastBoundTransform, "BoundPenalty": cma.BoundPenalty}
         options = {"bounds": [0.0, 1.0], "verbose": -9, "BoundaryHandler": FastBoundTransform,
                    **_checked_options(spec.options or {}, set(cma.CMAOptions()), handlers)}
+        x0, sigma0 = space.unit(space.initial()), spec.sigma0 or SIGMA0
 
         def strategy(more: dict[str, Any]) -> Any:
             # cma warns before it fails on a value it cannot read: the warnings are shown only if it does not fail
@@ -116,7 +117,6 @@ class PycmaOptimizer(mdopt.Optimizer):
                 warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
             return built
 
-        x0, sigma0 = space.unit(space.initial()), spec.sigma0 or SIGMA0
         popsize = _popsize(spec, num_workers)
         if popsize is None:
             popsize = num_workers * -(-strategy({}).popsize // num_workers)
