@@ -15,6 +15,10 @@ No Python code runs per float cell: consecutive rows of one layout (the type of 
 ``map(type, row)`` at C speed) share its cut into runs of consecutive floats, arrays and the
 other cells; a run of floats or an array is one orjson call, and only the other cells are
 formatted one by one.
+
+:func:`csv_columns` writes the same text from a table given column by column, as a history
+holds a generation: a float matrix is one orjson call for all its rows, a column of floats
+or of integers one call for all its cells, and each row is one join of its cells' texts.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ import orjson
 # orjson's notation equals repr's for zero and for magnitudes in [1e-4, 1e16) (tests/test_csvtext.py);
 # outside them it writes an exponent or 0.0000..., and NaN and the infinities as null: these marks
 _MARKS = (b"e", b"n", b"0.0000")
+_ORJSON_AS_REPR = (1e-4, 1e16)  # the magnitudes, besides zero, whose text orjson writes as repr does
 _FLOATS, _ARRAY, _OTHER = range(3)
 Runs = tuple[tuple[int, int, int], ...]  # (start, end, what) of each run of a row's cells
 
@@ -106,3 +111,58 @@ def csv_bytes(rows: Iterable[Sequence[Any]]) -> bytes:
             # as csv marks a lone empty field (a run of floats or an array is never empty text)
             lines.append(b'""' if line == b"" and len(cells) == 1 else line)
     return b"".join(line + b"\r\n" for line in lines)
+
+
+def _matrix_cells(matrix: np.ndarray) -> list[bytes | memoryview]:
+    """Each row of a 2-D array as the text of its elements (as floats), one orjson call a row.
+
+    Which elements orjson writes otherwise than ``repr`` is known from their values, for the
+    whole array at once, so only the rows that hold one are split and mended.
+    """
+    array = np.ascontiguousarray(matrix, dtype=np.float64)
+    option = orjson.OPT_SERIALIZE_NUMPY
+    lines: list[bytes | memoryview] = [memoryview(orjson.dumps(row, option=option))[1:-1] for row in array]
+    with np.errstate(invalid="ignore"):
+        magnitude = np.abs(array)
+        unlike = ~(((magnitude >= _ORJSON_AS_REPR[0]) & (magnitude < _ORJSON_AS_REPR[1])) | (array == 0.0))
+    for i in np.flatnonzero(unlike.any(axis=1)):
+        cells = bytes(lines[i]).split(b",")
+        for j in np.flatnonzero(unlike[i]):
+            cells[j] = repr(float(array[i, j])).encode()
+        lines[i] = b",".join(cells)
+    return lines
+
+
+def _column_cells(values: Sequence[Any]) -> list[bytes]:
+    """The text of each of a column's values: one orjson call when all are exactly floats, or all exactly ints."""
+    kinds = set(map(type, values))
+    if kinds == {float} or kinds == {int}:
+        try:
+            text = orjson.dumps(values)[1:-1]
+        except orjson.JSONEncodeError:  # an int beyond 64 bits
+            return [_cell(value) for value in values]
+        cells = text.split(b",")
+        if kinds == {float} and _suspect(text):
+            cells = [repr(value).encode() if _suspect(cell) else cell for cell, value in zip(cells, values)]
+        return cells
+    return [_cell(value) for value in values]
+
+
+def csv_columns(columns: Sequence[np.ndarray | Sequence[Any]]) -> bytes:
+    """The table as ``csv_bytes`` writes its rows, given as columns of equal length: a 2-D array stands for
+    its columns (its elements written as floats), any other sequence is one column of cells."""
+    matrix = [isinstance(column, np.ndarray) and column.ndim == 2 for column in columns]
+    texts = [
+        _matrix_cells(column) if is_matrix else _column_cells(column)
+        for column, is_matrix in zip(columns, matrix, strict=True)
+        if not (is_matrix and column.shape[1] == 0)  # no cells
+    ]
+    if not texts:  # rows without cells, if any
+        return b"\r\n" * (len(columns[0]) if columns else 0)
+    if not texts[0]:
+        return b""
+    if len(texts) == 1:  # as csv marks a lone empty field
+        lines = [b'""' if cell == b"" else cell for cell in texts[0]]
+    else:
+        lines = [b",".join(cells) for cells in zip(*texts, strict=True)]
+    return b"\r\n".join(lines) + b"\r\n"

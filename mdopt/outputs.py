@@ -15,19 +15,20 @@ and at the end.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import os
-import itertools
 import queue
 import threading
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, BinaryIO
 
+import numpy as np
 import yaml
 
-from .csvtext import csv_bytes
+from .csvtext import csv_bytes, csv_columns
 from .errors import StorageError
 from .loop import Evaluation, GenerationReport, LoopState, Observer
 from .space import SearchSpace
@@ -112,25 +113,28 @@ class HistoryWriter(Observer):
             raise ResumeError(f"{self.path} has {len(rows) - 1} rows but the checkpoint needs {keep}")
         return rows[1 : keep + 1]  # rows past the checkpoint belong to a generation that is run again
 
-    def rows(self, evaluations: Sequence[Evaluation]) -> list[list[Any]]:
-        """A generation's rows of cells; its parameters' cells in one float array where the space allows
-        (:meth:`SearchSpace.rows`), which ``csv_bytes`` writes as its elements, as ``csv`` writes floats."""
-        blocks = self.space.rows([e.candidate.params for e in evaluations])
-        rows = []
-        for evaluation, block in zip(evaluations, blocks):
-            candidate, outcome = evaluation.candidate, evaluation.outcome
-            metrics = [outcome.metrics.get(name, math.nan) for name in self.metrics]
-            row = [
-                candidate.generation, candidate.index, *(block if isinstance(block, list) else [block]),
-                outcome.objective, evaluation.loss, _flag(outcome.feasible), _flag(outcome.failed), outcome.reason,
-                *metrics, candidate.seed, outcome.wall_time,
-            ]
-            rows.append(row + list(evaluation.violations) if self.constrained else row)
-        return rows
+    def columns_of(self, evaluations: Sequence[Evaluation]) -> list[np.ndarray | list[Any]]:
+        """A generation's cells, column by column, in the order of :attr:`columns`; its parameters in one
+        float matrix where the space allows (:meth:`SearchSpace.rows`), which ``csv_columns`` writes as its
+        elements, as ``csv`` writes floats."""
+        candidates = [e.candidate for e in evaluations]
+        outcomes = [e.outcome for e in evaluations]
+        params = self.space.rows([c.params for c in candidates])
+        columns: list[np.ndarray | list[Any]] = [
+            [c.generation for c in candidates], [c.index for c in candidates],
+            *([params] if isinstance(params, np.ndarray) else [list(cells) for cells in zip(*params, strict=True)]),
+            [o.objective for o in outcomes], [e.loss for e in evaluations],
+            [_flag(o.feasible) for o in outcomes], [_flag(o.failed) for o in outcomes], [o.reason for o in outcomes],
+            *([o.metrics.get(name, math.nan) for o in outcomes] for name in self.metrics),
+            [c.seed for c in candidates], [o.wall_time for o in outcomes],
+        ]
+        if self.constrained:
+            columns += [list(cells) for cells in zip(*(e.violations for e in evaluations), strict=True)]
+        return columns
 
-    def _append(self, rows: Iterable[Sequence[Any]]) -> None:
-        """Append whole rows; on a failure (a full disk) cut the file back to the rows before them."""
-        data = memoryview(csv_bytes(rows))
+    def _append(self, evaluations: Sequence[Evaluation]) -> None:
+        """Append a generation's rows whole; on a failure (a full disk) cut the file back to the rows before them."""
+        data = memoryview(csv_columns(self.columns_of(evaluations)))
         try:
             written = 0
             while written < len(data):
@@ -146,7 +150,7 @@ class HistoryWriter(Observer):
         while (evaluations := self._queue.get()) is not None:
             try:
                 if self._error is None:
-                    self._append(self.rows(evaluations))
+                    self._append(evaluations)
             except Exception as error:  # a full disk, or a bug: the loop's thread raises it
                 self._error = error
             finally:
