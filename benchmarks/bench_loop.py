@@ -19,6 +19,9 @@ backend, its library's bare ask/tell loop over the same box (where there is one 
 Nevergrad's and cma's), in CPU time too, measured in the same repeats: what the library
 itself costs. For pycma also that loop with the handling of the box the backend gives cma
 (``mdopt_backends.pycma_bounds``: the same numbers, fewer NumPy calls): the floor of its head.
+The head is also split: cma's own ask and tell inside the run (both CMAs are cma's
+``CMAEvolutionStrategy``; each call is timed with the thread's CPU clock), the rest of the
+loop's thread (mdopt's own work there), and the other threads (the history's writer).
 
     python benchmarks/bench_loop.py --head [--budget 2400] [--repeats 3] [--num-workers 24] [--backends pycma:CMA ...]
 """
@@ -26,9 +29,12 @@ itself costs. For pycma also that loop with the handling of the box the backend 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
 import tempfile
 import time
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import nevergrad as ng
@@ -91,22 +97,87 @@ def mdopt_rate(budget: int, optimizer: str, tracking: str, workdir: Path, num_wo
     return budget / mdopt_run(budget, optimizer, tracking, workdir, num_workers).loop_seconds
 
 
+class _LibraryClock:
+    """The CPU time cma's ``CMAEvolutionStrategy.ask`` and ``tell`` take, while :meth:`timing` is on."""
+
+    cpu = 0.0
+
+    @classmethod
+    @contextlib.contextmanager
+    def timing(cls) -> Iterator[None]:
+        import cma
+
+        strategy = cma.CMAEvolutionStrategy
+        originals = {name: vars(strategy)[name] for name in ("ask", "tell")}
+
+        def timed(method):
+            def call(*args, **kwargs):
+                start = time.thread_time()
+                try:
+                    return method(*args, **kwargs)
+                finally:
+                    cls.cpu += time.thread_time() - start
+            return call
+
+        for name, method in originals.items():
+            setattr(strategy, name, timed(method))
+        try:
+            yield
+        finally:
+            for name, method in originals.items():
+                setattr(strategy, name, method)
+
+
+@dataclass(frozen=True)
+class Mark:
+    """The clocks at the end of a generation: the wall clock, the process's CPU time, the loop's thread's,
+    the evaluations done, the timed evaluations' CPU time and cma's ask and tell's."""
+
+    wall: float
+    process: float
+    thread: float
+    evaluations: int
+    evaluating: float
+    library: float
+
+
+@dataclass(frozen=True)
+class HeadSplit:
+    """The head's CPU time per evaluation, and its parts (``library``: None where no cma call was timed)."""
+
+    total: float
+    library: float | None
+    loop_thread: float  # the loop's thread less the evaluations and the library: mdopt's own work there
+    other_threads: float  # the history's writer, chiefly
+
+    @classmethod
+    def between(cls, first: Mark, last: Mark) -> HeadSplit:
+        count = last.evaluations - first.evaluations
+        evaluating = last.evaluating - first.evaluating
+        library = last.library - first.library
+        loop = last.thread - first.thread - evaluating
+        total = last.process - first.process - evaluating
+        return cls(total / count, library / count if library else None, (loop - library) / count,
+                   (total - loop) / count)
+
+
 class Clock(Observer):
-    """Wall time, CPU time (the process's), evaluations and the timed evaluations' CPU time at the end
-    of the first and of the last generation: the run's steady state, without its start and end."""
+    """The clocks (:class:`Mark`) at the end of the first and of the last generation: the run's steady
+    state, without its start and end."""
 
     def __init__(self) -> None:
-        self.marks: list[tuple[float, float, int, float]] = []
+        self.marks: list[Mark] = []
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
-        mark = (time.perf_counter(), time.process_time(), state.evaluations, _TimedQuadratic.cpu)
+        mark = Mark(time.perf_counter(), time.process_time(), time.thread_time(), state.evaluations, _TimedQuadratic.cpu,
+                    _LibraryClock.cpu)
         if self.marks:
             self.marks[1:] = [mark]
         else:
             self.marks.append(mark)
 
 
-def clocked(config: dict, workdir: Path) -> list[tuple[float, float, int, float]]:
+def clocked(config: dict, workdir: Path) -> list[Mark]:
     """Run ``config`` in a fresh directory under ``workdir``; the :class:`Clock`'s two marks."""
     clock = Clock()
     opened = open_run(prepare(config), Path(tempfile.mkdtemp(dir=workdir)), workdir)
@@ -118,15 +189,17 @@ def clocked(config: dict, workdir: Path) -> list[tuple[float, float, int, float]
     return clock.marks
 
 
-def head_seconds(budget: int, backend: str, name: str, workdir: Path, num_workers: int) -> float:
-    """The head's own CPU time per evaluation: the process's over the run's steady state, less the evaluations'.
+def head_seconds(budget: int, backend: str, name: str, workdir: Path, num_workers: int) -> HeadSplit:
+    """The head's own CPU time per evaluation: the process's over the run's steady state, less the evaluations'
+    (the serial executor runs them in the loop's thread), and its parts.
 
     The history's thread writes a generation while the loop runs the next, one behind at
     either mark, so its work over the span is counted.
     """
     config = config_of(budget, name, "none", num_workers, backend, RACECAR_PARAMS, system="timed")
-    (_, cpu0, done0, evaluating0), (_, cpu1, done1, evaluating1) = clocked(config, workdir)
-    return (cpu1 - cpu0 - (evaluating1 - evaluating0)) / (done1 - done0)
+    with _LibraryClock.timing():
+        first, last = clocked(config, workdir)
+    return HeadSplit.between(first, last)
 
 
 def bare_seconds(budget: int, backend: str, num_workers: int, backends_box: bool = False) -> float | None:
@@ -182,7 +255,7 @@ def nevergrad_rate(budget: int, optimizer: str, num_workers: int) -> float:
 def head_costs(budget: int, repeats: int, num_workers: int, backends: list[str], workdir: Path) -> None:
     """Milliseconds of head time per evaluation, per ``backend:name``, in the race car's 106 dimensions."""
     print(f"head CPU time per evaluation: 106 dimensions, budget {budget}, batch {num_workers}, median of {repeats}")
-    head: dict[str, list[float]] = {both: [] for both in backends}
+    head: dict[str, list[HeadSplit]] = {both: [] for both in backends}
     bare: dict[str, list[float]] = {both: [] for both in backends}
     boxed: list[float] = []  # pycma's bare loop with the backend's handling of the box
     with one_native_thread():  # as the head runs its loop (mdopt/run.py), the bare loops too
@@ -195,11 +268,18 @@ def head_costs(budget: int, repeats: int, num_workers: int, backends: list[str],
                     bare[both].append(floor)
                 if backend == "pycma" and name == "CMA":
                     boxed.append(bare_seconds(budget, backend, num_workers, backends_box=True))
-    print(f"{'backend:optimiser':<24}{'head':>10}{'bare ask/tell':>15}{'head / bare':>13}")
+    print(f"{'backend:optimiser':<24}{'head':>10}{'bare ask/tell':>15}{'head / bare':>13}"
+          f"{'cma in the run':>16}{'mdopt, loop':>13}{'other threads':>15}")
     for both in backends:
         floor = f"{1000.0 * statistics.median(bare[both]):>12.3f} ms" if bare[both] else f"{'-':>15}"
-        ratio = f"{statistics.median(h / b for h, b in zip(head[both], bare[both])):>13.2f}" if bare[both] else ""
-        print(f"{both:<24}{1000.0 * statistics.median(head[both]):>7.3f} ms{floor}{ratio}", flush=True)
+        ratio = (f"{statistics.median(h.total / b for h, b in zip(head[both], bare[both])):>13.2f}" if bare[both]
+                 else f"{'':>13}")
+        libraries = [h.library for h in head[both] if h.library is not None]
+        library = f"{1000.0 * statistics.median(libraries):>13.3f} ms" if libraries else f"{'-':>16}"
+        loop = statistics.median(h.loop_thread for h in head[both])
+        others = statistics.median(h.other_threads for h in head[both])
+        print(f"{both:<24}{1000.0 * statistics.median(h.total for h in head[both]):>7.3f} ms{floor}{ratio}{library}"
+              f"{1000.0 * loop:>10.3f} ms{1000.0 * others:>12.3f} ms", flush=True)
     if boxed:
         print(f"pycma's bare ask/tell with the backend's handling of the box: {1000.0 * statistics.median(boxed):.3f} ms, "
               f"{statistics.median(r / b for r, b in zip(boxed, bare['pycma:CMA'])):.2f}× with cma's own")

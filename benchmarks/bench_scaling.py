@@ -79,8 +79,9 @@ def measure(
         "budget": workers * generations, "num_workers": workers, "seed": 0, "penalty": 99999.0,
         "max_failure_rate": 0.5, "progress": "none", "space": {"freeze": []},
     }
-    (wall0, cpu0, done0, _), (wall1, cpu1, done1, _) = clocked(config, workdir)
-    return (done1 - done0) / (wall1 - wall0), (cpu1 - cpu0) / (wall1 - wall0), (cpu1 - cpu0) / (done1 - done0)
+    first, last = clocked(config, workdir)
+    wall, cpu, done = last.wall - first.wall, last.process - first.process, last.evaluations - first.evaluations
+    return done / wall, cpu / wall, cpu / done
 
 
 def _sleeper(connection, seconds: float) -> None:
