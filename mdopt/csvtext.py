@@ -17,8 +17,9 @@ other cells; a run of floats or an array is one orjson call, and only the other 
 formatted one by one.
 
 :func:`csv_columns` writes the same text from a table given column by column, as a history
-holds a generation: a float matrix is one orjson call for all its rows, a column of floats
-or of integers one call for all its cells, and each row is one join of its cells' texts.
+holds a generation: a float matrix is one orjson call a row, the cells to mend found from its
+values for all its rows at once; a column of floats or of integers is one call for all its
+cells; and each row is one join of its cells' texts.
 """
 
 from __future__ import annotations
