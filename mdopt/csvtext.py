@@ -103,9 +103,9 @@ def csv_bytes(rows: Iterable[Sequence[Any]]) -> bytes:
                     run = row[start:end]
                     cells.append(_mended(orjson.dumps(run)[1:-1], run))
                 elif what == _ARRAY:
-                    array = np.ascontiguousarray(row[start], dtype=np.float64).reshape(-1)
+                    array = np.ascontiguousarray(row[start], dtype=np.float64).reshape(1, -1)
                     if array.size:
-                        cells.append(_mended(orjson.dumps(array, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1], array))
+                        cells += _matrix_cells(array)  # a one-row matrix
                 else:
                     cells += [_cell(value) for value in row[start:end]]
             line = b",".join(cells)
@@ -137,7 +137,7 @@ def _matrix_cells(matrix: np.ndarray) -> list[bytes | memoryview]:
 def _column_cells(values: Sequence[Any]) -> list[bytes]:
     """The text of each of a column's values: one orjson call when all are exactly floats, or all exactly ints."""
     kinds = set(map(type, values))
-    if kinds == {float} or kinds == {int}:
+    if kinds in ({float}, {int}):
         try:
             text = orjson.dumps(values)[1:-1]
         except orjson.JSONEncodeError:  # an int beyond 64 bits
