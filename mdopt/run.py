@@ -211,31 +211,38 @@ def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path, job: str = "")
         prepared.optimizer.close()  # the checkpoint's optimiser carries on instead
     state = previous.state if previous is not None else LoopState(optimizer=prepared.optimizer)
 
-    tracker = plugins.tracker(cfg["tracking"]["name"]).build(cfg["tracking"], launch_dir)
     executor = plugins.executor(cfg["executor"]["name"]).build(cfg["executor"], settings.num_workers)
     robust = prepared.robust
     if robust is not None:
         executor = ScenarioExecutor(executor, robust, settings.penalty, prepared.setup.metrics)
-    atomic_write(run_dir / CONFIG, yaml.safe_dump(public, sort_keys=False).encode())
-    goals = prepared.goals
-    constrained = [c.name for c in goals.constraints] if goals is not None else []
-    history = HistoryWriter(run_dir / HISTORY, space, prepared.setup.metrics, keep=state.evaluations,
-                            constraints=constrained)
-    best_writer: BestWriter | ParetoWriter
-    if goals is not None and goals.multi:
-        best_writer = ParetoWriter(run_dir, space, goals, _identity(prepared), float(settings.checkpoint_interval))
-        best_writer.write(state)
-    else:
-        best_writer = BestWriter(run_dir / BEST, space, _identity(prepared), float(settings.checkpoint_interval))
-        if state.best is not None:
-            best_writer.write(state.best)
-    checkpointer = Checkpointer(run_dir, run_fingerprint, tracker, history, float(settings.checkpoint_interval))
-    progress = Progress(settings.budget, settings.progress, job=job, scenarios=robust.count if robust else 1)
-    observers = [history, best_writer, tracker, progress, checkpointer]
-    if robust is not None:
-        observers.insert(1, ScenarioLog(run_dir / SCENARIOS, robust, state.generation))
-    return OpenRun(prepared, run_dir, launch_dir, public, previous, state, tracker, executor, history,
-                   best_writer, checkpointer, observers)
+    # The workers start up (import, build their evaluators) while the head builds the tracker (MLflow's
+    # import and store: about two seconds) and the run's files; drive waits for them.
+    executor.launch(prepared.setup.make_evaluator)
+    try:
+        tracker = plugins.tracker(cfg["tracking"]["name"]).build(cfg["tracking"], launch_dir)
+        atomic_write(run_dir / CONFIG, yaml.safe_dump(public, sort_keys=False).encode())
+        goals = prepared.goals
+        constrained = [c.name for c in goals.constraints] if goals is not None else []
+        history = HistoryWriter(run_dir / HISTORY, space, prepared.setup.metrics, keep=state.evaluations,
+                                constraints=constrained)
+        best_writer: BestWriter | ParetoWriter
+        if goals is not None and goals.multi:
+            best_writer = ParetoWriter(run_dir, space, goals, _identity(prepared), float(settings.checkpoint_interval))
+            best_writer.write(state)
+        else:
+            best_writer = BestWriter(run_dir / BEST, space, _identity(prepared), float(settings.checkpoint_interval))
+            if state.best is not None:
+                best_writer.write(state.best)
+        checkpointer = Checkpointer(run_dir, run_fingerprint, tracker, history, float(settings.checkpoint_interval))
+        progress = Progress(settings.budget, settings.progress, job=job, scenarios=robust.count if robust else 1)
+        observers = [history, best_writer, tracker, progress, checkpointer]
+        if robust is not None:
+            observers.insert(1, ScenarioLog(run_dir / SCENARIOS, robust, state.generation))
+        return OpenRun(prepared, run_dir, launch_dir, public, previous, state, tracker, executor, history,
+                       best_writer, checkpointer, observers)
+    except BaseException:  # a tracker or a file that cannot be made: the workers go too
+        executor.close()
+        raise
 
 
 def drive(opened: OpenRun) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from mdopt import ConfigError, EvaluationError, SpaceError, UnknownNameError
+from mdopt import ConfigError, EvaluationError, SpaceError, StorageError, UnknownNameError
 from mdopt.loop import candidate_seed, loss_of
 from mdopt.run import run
 from mdopt.stats import covariance_norm
@@ -155,3 +155,14 @@ def test_covariance_norm_is_the_norm_of_numpys_covariance(shape):
     points = np.random.default_rng(0).uniform(0.2, 0.4, shape)
     expected = np.linalg.norm(np.atleast_2d(np.cov(points, rowvar=False)))
     assert covariance_norm(points) == pytest.approx(expected, rel=1e-12)
+
+
+def test_workers_launched_before_a_failing_set_up_are_stopped(tmp_path, make_config):
+    # The local workers start while the head builds the tracker and the run's files (run.open_run);
+    # a file that cannot be written then fails the run, and must take the workers with it.
+    import multiprocessing
+
+    (tmp_path / "run" / "config.yaml").mkdir(parents=True)  # the run's config cannot be written
+    with pytest.raises(StorageError, match="config.yaml"):
+        run(make_config(budget=8, executor={"name": "local", "processes": 2}), tmp_path / "run")
+    assert multiprocessing.active_children() == []

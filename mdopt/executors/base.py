@@ -27,6 +27,11 @@ class Executor(ABC):
     def start(self, make_evaluator: EvaluatorFactory) -> None:
         """Called once before the first generation: start workers and build their evaluators."""
 
+    def launch(self, make_evaluator: EvaluatorFactory) -> None:
+        """Optionally called before ``start``: set the workers going without waiting for them, so that their
+        start-up overlaps the head's own (the tracker's); ``start`` then waits until they are ready. By
+        default nothing: ``start`` does it all."""
+
     @abstractmethod
     def submit(self, candidate: Candidate) -> None:
         """Called for each candidate of a generation, as soon as it is asked for: start it if a worker is free."""

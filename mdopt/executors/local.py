@@ -84,11 +84,16 @@ class LocalExecutor(PooledExecutor):
 
     # -- life cycle -------------------------------------------------------------------------
 
+    def launch(self, make_evaluator: EvaluatorFactory) -> None:
+        if not self._workers:
+            self._make_evaluator = make_evaluator
+            self._workers = [self._spawn() for _ in range(self.parallelism)]
+
     def start(self, make_evaluator: EvaluatorFactory) -> None:
-        self._make_evaluator = make_evaluator
-        self._workers = [self._spawn() for _ in range(self.parallelism)]
+        self.launch(make_evaluator)
         for worker in self._workers:
-            self._await_ready(worker)
+            if not worker.ready:
+                self._await_ready(worker)
 
     def close(self) -> None:
         for worker in self._workers:

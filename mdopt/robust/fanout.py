@@ -32,6 +32,9 @@ class ScenarioExecutor(Executor):
         self._pending = 0
         self._drawn: tuple[int, tuple] = (-1, ())
 
+    def launch(self, make_evaluator: EvaluatorFactory) -> None:
+        self.inner.launch(make_evaluator)
+
     def start(self, make_evaluator: EvaluatorFactory) -> None:
         self.inner.start(make_evaluator)
 
