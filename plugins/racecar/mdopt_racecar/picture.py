@@ -19,6 +19,8 @@ from .raceline import RaceLine
 from .rollout import RolloutResult
 from .track import Track
 
+Window = tuple[tuple[float, float], tuple[float, float]]  # an axes' x and y limits, in metres
+
 TRAJECTORY = "trajectory.csv"
 PICTURE = "race.png"
 COLUMNS = ("t", "x", "y", "psi", "v", "beta", "delta", "steer_vel", "accel", "steer_cmd", "speed_cmd")
@@ -57,16 +59,29 @@ def track_figure(track: Track) -> tuple[Any, Any]:
 
 
 def speed_path(figure: Any, axes: Any, x: np.ndarray, y: np.ndarray, v: np.ndarray, bar_label: str | None,
-               **style: Any) -> Any:
+               window: Window | None = None, **style: Any) -> Any:
     """The path through (x, y) coloured by the speed v of each segment's start, with a colour bar
-    unless ``bar_label`` is None; the path's collection."""
+    unless ``bar_label`` is None; the path's collection.
+
+    With a ``window`` (the axes' limits, set by the caller) only the segments that reach into it
+    are drawn, and the axes' limits are left alone: a zoom into a corner then draws hundreds of
+    the path's thousands of segments.
+    """
     from matplotlib.collections import LineCollection
 
     points = np.column_stack([x, y])
     segments = np.stack([points[:-1], points[1:]], axis=1)
+    speed = v[: len(segments)]
+    if window is not None:
+        (x0, x1), (y0, y1) = window
+        margin = _WINDOW_MARGIN * max(x1 - x0, y1 - y0)
+        low, high = segments.min(axis=1), segments.max(axis=1)
+        near = ((high[:, 0] >= x0 - margin) & (low[:, 0] <= x1 + margin)
+                & (high[:, 1] >= y0 - margin) & (low[:, 1] <= y1 + margin))
+        segments, speed = segments[near], speed[near]
     speeds = LineCollection(segments, cmap="viridis", zorder=4, **style)
-    speeds.set_array(v[: len(segments)])
-    axes.add_collection(speeds)
+    speeds.set_array(speed)
+    axes.add_collection(speeds, autolim=window is None)
     if bar_label is not None:
         figure.colorbar(speeds, ax=axes, label=bar_label, shrink=0.8)
     return speeds
@@ -156,7 +171,7 @@ def race_figure(line: RaceLine, result: RolloutResult, title: str) -> Any:
     figure = plt.figure(figsize=(map_width + 1.6, map_height + zoom_height + 0.9), dpi=110, layout="constrained")
     grid = figure.add_gridspec(2 if corners else 1, 3, height_ratios=[map_height, zoom_height] if corners else [1])
     axes = figure.add_subplot(grid[0, :])
-    speeds = _draw_track(axes, line, result, right, left, width=_LINE_WIDTH)
+    speeds = _draw_track(axes, line, result, right, left, _LINE_WIDTH, ((x0, x1), (y0, y1)))
     axes.set_xlim(x0, x1)
     axes.set_ylim(y0, y1)
     axes.set_xlabel("x [m]")
@@ -180,10 +195,11 @@ def race_figure(line: RaceLine, result: RolloutResult, title: str) -> Any:
                   fontsize=10, weight="bold", ha="left" if right_side else "right", va="bottom" if upper else "top",
                   zorder=7)
         zoom = figure.add_subplot(grid[1, column])
-        _draw_track(zoom, line, result, right, left, width=2 * _LINE_WIDTH, norm=None if speeds is None else speeds.norm)
+        window = ((corner.x - h, corner.x + h), (corner.y - h, corner.y + h))
+        _draw_track(zoom, line, result, right, left, 2 * _LINE_WIDTH, window, None if speeds is None else speeds.norm)
         zoom.plot([corner.x], [corner.y], marker="o", mfc="none", mec="crimson", ms=10, zorder=6)
-        zoom.set_xlim(corner.x - h, corner.x + h)
-        zoom.set_ylim(corner.y - h, corner.y + h)
+        zoom.set_xlim(*window[0])
+        zoom.set_ylim(*window[1])
         zoom.set_title(f"{corner.label}: {corner.caption}", fontsize=9, color="crimson")
         zoom.tick_params(labelsize=7)
     return figure
@@ -194,6 +210,9 @@ _MAP_HEIGHTS = (2.5, 11.0)  # ...within these, beyond which the width follows in
 _LINE_WIDTH = 3.0  # points: thick enough to read the speed colour at the track's scale
 _ZOOM_MIN_HALF = 6.0  # metres: half the side of a corner's zoom, at least...
 _ZOOM_WIDTHS = 3.0  # ...or this many track widths
+# a segment is drawn in a window it comes this share of the window's side near: more than the
+# round caps of the zooms' path (6 points on about 200 of a side) reach beyond its ends
+_WINDOW_MARGIN = 0.05
 
 
 def _map_size(aspect: float) -> tuple[float, float]:
@@ -210,13 +229,16 @@ def _extent(points: np.ndarray) -> tuple[tuple[float, float], tuple[float, float
 
 
 def _draw_track(axes: Any, line: RaceLine, result: RolloutResult, right: np.ndarray, left: np.ndarray,
-                width: float, norm: Any = None) -> Any:
-    """Asphalt, boundaries, centerline, race line and the driven path by speed; the path's collection."""
+                width: float, window: Window, norm: Any = None) -> Any:
+    """Asphalt, boundaries, centerline, race line and the driven path by speed, in axes whose limits will
+    be ``window``; the path's collection."""
     from matplotlib.patches import Polygon
 
     track = line.track
     asphalt = np.vstack([right, right[:1], left[:1], left[::-1]])
-    axes.add_patch(Polygon(asphalt, closed=True, facecolor="0.9", edgecolor="none", zorder=0))
+    # add_artist, not add_patch: the caller sets the limits, and add_patch's update of them walks the
+    # polygon's thousands of vertices one by one in Python (0.2 s an axes)
+    axes.add_artist(Polygon(asphalt, closed=True, facecolor="0.9", edgecolor="none", zorder=0))
     for edge in (right, left):
         closed = np.vstack([edge, edge[:1]])
         axes.plot(closed[:, 0], closed[:, 1], color="black", lw=0.8, zorder=1)
@@ -230,7 +252,7 @@ def _draw_track(axes: Any, line: RaceLine, result: RolloutResult, right: np.ndar
     trajectory = result.trajectory
     if trajectory is None or len(trajectory.t) < 2:
         return None
-    return speed_path(axes.figure, axes, trajectory.x, trajectory.y, np.asarray(trajectory.v), None,
+    return speed_path(axes.figure, axes, trajectory.x, trajectory.y, np.asarray(trajectory.v), None, window,
                       linewidths=width, capstyle="round", norm=norm)
 
 

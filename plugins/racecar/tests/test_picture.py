@@ -89,3 +89,24 @@ def test_a_run_that_did_not_finish_is_zoomed_where_it_ended():
     assert figure.axes[0].get_legend().get_title().get_text() == describe(result)
     (zoom,) = [axes for axes in figure.axes if axes.get_title().startswith("A: ")]
     assert zoom.get_title() == f"A: {result.status} here at {result.trajectory.v[-1]:.1f} m/s"
+
+
+def test_a_zoom_draws_only_the_path_near_it_and_looks_as_with_the_whole_path(replayed):
+    line, result = replayed
+    trajectory = result.trajectory
+    points = np.column_stack([trajectory.x, trajectory.y])
+    whole = np.stack([points[:-1], points[1:]], axis=1)
+    pictures = []
+    for given in ("near", "whole"):
+        figure = race_figure(line, result, "title")
+        zooms = [axes for axes in figure.axes if axes.get_title()[:3] in ("A: ", "B: ", "C: ")]
+        assert len(zooms) == 3
+        for zoom in zooms:
+            (path,) = [c for c in zoom.collections if isinstance(c, LineCollection)]
+            assert 0 < len(path.get_segments()) < len(whole) / 4
+            if given == "whole":  # every segment, as the zooms drew before they chose
+                path.set_segments(whole)
+                path.set_array(trajectory.v[:-1])
+        figure.canvas.draw()  # once: constrained layout moves the axes again on a second draw
+        pictures.append(np.asarray(figure.canvas.buffer_rgba()).copy())
+    assert np.array_equal(*pictures)
