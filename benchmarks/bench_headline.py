@@ -10,9 +10,13 @@ minutes each on a two-core machine.
 
 Wall time is the command's, from start to exit: imports, Ray's start and shutdown, MLflow,
 the outputs and the plot included. The baseline, measured in the same invocation, is the
-ideal two-core time of the loop: the serial executor's loop time per evaluation
-(``RunResult.loop_seconds`` over ``--budget / 10`` evaluations, in this process) times the
-budget, halved.
+ideal two-core time of the loop: the serial executor's loop time over the whole budget
+(``RunResult.loop_seconds``, in this process), halved. The serial run evaluates the very
+candidates every executor's run does (the history is the same whatever the executor), so
+this is their own time: a shorter calibration would not do, as the first generations'
+candidates drive both laps and later ones often crash early (in a run on 2026-12-22, the first
+tenth took 4.6 ms an evaluation, the rest 2.8). It is measured before the timed runs and after them,
+and the mean of the two is the ideal, as the machine's speed drifts.
 
 Memory: every process the command starts (the head, the pool's workers and
 multiprocessing's resource tracker, or Ray's gcs_server, raylet, agents and actors)
@@ -147,8 +151,8 @@ def measure(workdir: Path, args: list[str]) -> Measurement:
                        len(sampler.hwm), max(0.0, others) / (time.perf_counter() - started))
 
 
-def serial_seconds_per_evaluation(budget: int, workdir: Path) -> float:
-    """The serial executor's loop time per evaluation, through the Python API (no start-up)."""
+def serial_loop_seconds(budget: int, workdir: Path) -> float:
+    """The serial executor's loop time over ``budget`` evaluations, through the Python API (no start-up)."""
     from hydra import compose, initialize_config_module
     from omegaconf import OmegaConf
 
@@ -160,7 +164,7 @@ def serial_seconds_per_evaluation(budget: int, workdir: Path) -> float:
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
         config = OmegaConf.to_container(compose(config_name=CONFIG_NAME, overrides=overrides), resolve=True)
     result = run(config, Path(tempfile.mkdtemp(dir=workdir)), launch_dir=workdir)  # type: ignore[arg-type]
-    return result.loop_seconds / budget
+    return result.loop_seconds
 
 
 def main() -> None:
@@ -174,13 +178,9 @@ def main() -> None:
     print("mdopt " + " ".join([*HEADLINE, f"budget={args.budget}"]) + f"; medians of {args.repeats}", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
-        calibration = max(24, args.budget // 10)
-        per_eval = serial_seconds_per_evaluation(calibration, workdir)
-        ideal = per_eval * args.budget / 2
-        print(f"baseline: serial loop {per_eval * 1e3:.2f} ms per evaluation ({calibration} evaluations); "
-              f"ideal two-core loop {ideal:.1f} s", flush=True)
-        print(f"{'executor':<9}{'tracking':<9}{'wall [s]':>9}{'/ ideal':>9}{'min..max [s]':>15}"
-              f"{'sum RSS peaks':>15}{'peak PSS':>10}{'head':>8}{'procs':>7}{'others':>10}")
+        before = serial_loop_seconds(args.budget, workdir)
+        print(f"baseline: serial loop {before:.1f} s ({1e3 * before / args.budget:.2f} ms an evaluation)", flush=True)
+        lines = []
         for executor in args.executors:
             for tracking in args.tracking:
                 command = [*HEADLINE, f"budget={args.budget}", f"executor={executor}", f"tracking={tracking}",
@@ -189,12 +189,20 @@ def main() -> None:
                 runs = [measure(workdir, command) for _ in range(args.repeats)]
                 seconds = statistics.median(m.seconds for m in runs)
                 spread = f"{min(m.seconds for m in runs):.1f}..{max(m.seconds for m in runs):.1f}"
-                print(f"{executor:<9}{tracking:<9}{seconds:>9.1f}{seconds / ideal:>9.2f}{spread:>15}"
-                      f"{statistics.median(m.hwm_sum_mb for m in runs):>12.0f} MB"
-                      f"{statistics.median(m.pss_peak_mb for m in runs):>7.0f} MB"
-                      f"{statistics.median(m.head_mb for m in runs):>5.0f} MB"
-                      f"{statistics.median(m.processes for m in runs):>7.0f}"
-                      f"{max(m.others for m in runs):>10.0%}", flush=True)
+                lines.append((executor, tracking, seconds, spread, runs))
+                print(f"  {executor}, tracking {tracking}: {seconds:.1f} s", flush=True)
+        after = serial_loop_seconds(args.budget, workdir)
+        ideal = (before + after) / 4
+        print(f"baseline again: serial loop {after:.1f} s; ideal two-core loop {ideal:.1f} s (the mean, halved)")
+        print(f"{'executor':<9}{'tracking':<9}{'wall [s]':>9}{'/ ideal':>9}{'min..max [s]':>15}"
+              f"{'sum RSS peaks':>15}{'peak PSS':>10}{'head':>8}{'procs':>7}{'others':>10}")
+        for executor, tracking, seconds, spread, runs in lines:
+            print(f"{executor:<9}{tracking:<9}{seconds:>9.1f}{seconds / ideal:>9.2f}{spread:>15}"
+                  f"{statistics.median(m.hwm_sum_mb for m in runs):>12.0f} MB"
+                  f"{statistics.median(m.pss_peak_mb for m in runs):>7.0f} MB"
+                  f"{statistics.median(m.head_mb for m in runs):>5.0f} MB"
+                  f"{statistics.median(m.processes for m in runs):>7.0f}"
+                  f"{max(m.others for m in runs):>10.0%}", flush=True)
     print(f"load average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
