@@ -10,6 +10,7 @@ then runs with what was prepared for it: its system is set up and its optimiser 
 
 from __future__ import annotations
 
+import atexit
 import gc
 import json
 import math
@@ -379,13 +380,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     import hydra
 
     sys.argv = [sys.argv[0], *arguments]
-    try:
-        hydra.main(version_base="1.3", config_path=f"pkg://{CONFIG_MODULE}", config_name=CONFIG_NAME)(_task)()
-        if _SWEEP.finished:
-            print(table(_SWEEP.finished, Path.cwd()))
-    finally:
-        # Every file of the runs is written and closed by now, and the tracker's runs are ended. The
-        # interpreter's exit would still have the garbage collector go over the whole heap (half a million
-        # objects once MLflow, Nevergrad and matplotlib are loaded), about a second of the race car's
-        # command. Frozen, they are skipped; atexit handlers still run and modules are still torn down.
-        gc.freeze()
+    # At the interpreter's exit, once the runs are over (their files closed, the tracker's runs ended), the
+    # garbage collector would go over the whole heap again: half a million objects once MLflow, Nevergrad
+    # and matplotlib are loaded, about a second of the race car's command. Frozen, they are skipped; the
+    # other atexit handlers still run and modules are still torn down. (At exit only: a caller of main in a
+    # process that goes on keeps its collector.)
+    atexit.register(gc.freeze)
+    hydra.main(version_base="1.3", config_path=f"pkg://{CONFIG_MODULE}", config_name=CONFIG_NAME)(_task)()
+    if _SWEEP.finished:
+        print(table(_SWEEP.finished, Path.cwd()))
