@@ -142,10 +142,7 @@ def _column_cells(values: Sequence[Any]) -> list[bytes]:
             text = orjson.dumps(values)[1:-1]
         except orjson.JSONEncodeError:  # an int beyond 64 bits
             return [_cell(value) for value in values]
-        cells = text.split(b",")
-        if kinds == {float} and _suspect(text):
-            cells = [repr(value).encode() if _suspect(cell) else cell for cell, value in zip(cells, values)]
-        return cells
+        return (_mended(text, values) if kinds == {float} else text).split(b",")
     return [_cell(value) for value in values]
 
 
