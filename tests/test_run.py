@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import multiprocessing
 
 import numpy as np
 import pytest
@@ -160,8 +161,6 @@ def test_covariance_norm_is_the_norm_of_numpys_covariance(shape):
 def test_workers_launched_before_a_failing_set_up_are_stopped(tmp_path, make_config):
     # The local workers start while the head builds the tracker and the run's files (run.open_run);
     # a file that cannot be written then fails the run, and must take the workers with it.
-    import multiprocessing
-
     (tmp_path / "run" / "config.yaml").mkdir(parents=True)  # the run's config cannot be written
     with pytest.raises(StorageError, match="config.yaml"):
         run(make_config(budget=8, executor={"name": "local", "processes": 2}), tmp_path / "run")
