@@ -96,6 +96,7 @@ class Checkpointer(Observer):
 
     def save(self, state: LoopState) -> None:
         started = time.monotonic()
+        self.tracker.opened()
         self.history.sync()
         if self.enabled:
             try:
@@ -114,5 +115,6 @@ class Checkpointer(Observer):
             self._wait = max(self.interval, (self._last - started) / MAX_SHARE)
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
-        if time.monotonic() - self._last >= self._wait:  # the run saves the last one itself
+        # The run saves the last one itself; none is saved before the tracker's run is open.
+        if time.monotonic() - self._last >= self._wait and self.tracker.opened(wait=False):
             self.save(state)

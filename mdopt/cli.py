@@ -202,17 +202,27 @@ def compose_config(overrides: Sequence[str]) -> dict[str, Any]:
 
 def validate(overrides: list[str], multirun: bool) -> int:
     """Compose and prepare every job, keeping each for its run, and check a resume's rules;
-    raise an MdoptError explaining the first bad one."""
+    raise an MdoptError explaining the first bad one.
+
+    The first job's workers are launched as it is prepared, so they start up while the head
+    goes on (its optimiser's import, the other jobs, Hydra); if a job is bad, they are stopped.
+    """
     from hydra import initialize_config_module
 
     from .run import prepare, previous_run
 
-    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        jobs = _jobs(overrides, multirun)
-        for job in jobs:
-            config = _compose(job)
-            _PREPARED[_job_key(config)] = prepared = prepare(config)
-            previous_run(prepared)  # a resume's rules, checked before Hydra writes anything
+    try:
+        with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+            jobs = _jobs(overrides, multirun)
+            for number, job in enumerate(jobs):
+                config = _compose(job)
+                _PREPARED[_job_key(config)] = prepared = prepare(config, launch=number == 0)
+                previous_run(prepared)  # a resume's rules, checked before Hydra writes anything
+    except BaseException:
+        for prepared in _PREPARED.values():
+            prepared.executor.close()
+        _PREPARED.clear()
+        raise
     return len(jobs)
 
 

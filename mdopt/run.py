@@ -66,6 +66,9 @@ class Prepared:
     settings: RunSettings
     #: Built by ``prepare`` (which checks its name, popsize and options so), used by a fresh run.
     optimizer: Optimizer
+    #: Built by ``prepare`` (which checks its settings so), started by the run; its workers are
+    #: starting already if ``prepare`` was asked to launch them.
+    executor: Executor
     #: The run's objectives and constraints; None for one objective without constraints.
     goals: Goals | None = None
     #: ``robust.scenarios=K``: the scenarios every candidate is evaluated in; None for a nominal run.
@@ -89,35 +92,48 @@ class RunResult:
     scenarios: int = 1
 
 
-def prepare(config: Mapping[str, Any]) -> Prepared:
-    """Validate a plain, resolved config, set up its system and build its optimiser; nothing is started."""
+def prepare(config: Mapping[str, Any], *, launch: bool = False) -> Prepared:
+    """Validate a plain, resolved config, set up its system and build its optimiser and executor.
+
+    Nothing is started unless ``launch``: then the executor's workers start up (import, build
+    their evaluators) on the other cores while this process imports and builds the optimiser
+    (Nevergrad's import alone takes over a second), for a run that follows at once. If the
+    config turns out bad after that, they are stopped before the error is raised.
+    """
     config = dict(config)
     settings = RunSettings.from_config(config)
     plugins = registry()
     system = plugins.system(str(config["system"].get("name")))
     spec = OptimizerSpec.from_config(config["optimizer"])
     backend = plugins.optimizer_backend(spec.backend)
+    executor_kind = plugins.executor(str(config["executor"].get("name")))
     # Building the executor (which starts nothing yet) checks its settings before any run directory exists.
-    executor = plugins.executor(str(config["executor"].get("name")))
-    executor.build(config["executor"], settings.num_workers)
-    tracker = plugins.tracker(str(config["tracking"].get("name")))
-    for kind, group in ((executor, "executor"), (tracker, "tracking")):
+    executor: Executor = executor_kind.build(config["executor"], settings.num_workers)
+    tracker_kind = plugins.tracker(str(config["tracking"].get("name")))
+    for kind, group in ((executor_kind, "executor"), (tracker_kind, "tracking")):
         if kind.check is not None:
             kind.check(config[group])  # a cluster or server it names answers, before any run directory exists
     setup = system.setup(config)
     robust = robust_plan(config, setup.scenarios, system.name, settings.seed)
     if robust is not None:  # its success rate and each scenario's objective are metrics of every candidate
         setup = replace(setup, metrics=(*setup.metrics, *robust.metric_names()))
-    space = setup.space.freeze(list(settings.freeze)) if settings.freeze else setup.space
-    goals = Goals.from_settings(settings, setup.metrics)
-    backend.check_objectives(spec.name, len(goals.objectives) if goals is not None else 1)
-    if goals is not None and goals.multi and not backend.multi_objective:
-        able = sorted(n for n, b in plugins.optimizer_backends.items() if b.multi_objective)
-        raise ConfigError(f"optimizer backend {backend.name!r} optimises one objective; for objectives="
-                          f"[{','.join(goals.names)}] use a backend that takes several: {', '.join(able)}")
-    extra = {"goals": goals} if goals is not None and backend.multi_objective else {}
-    optimizer = backend.build(spec, space, settings.budget, settings.num_workers, settings.seed, **extra)
-    return Prepared(config, system, setup, space, spec, settings, optimizer, goals, robust)
+        executor = ScenarioExecutor(executor, robust, settings.penalty, setup.metrics)
+    if launch:
+        executor.launch(setup.make_evaluator)
+    try:
+        space = setup.space.freeze(list(settings.freeze)) if settings.freeze else setup.space
+        goals = Goals.from_settings(settings, setup.metrics)
+        backend.check_objectives(spec.name, len(goals.objectives) if goals is not None else 1)
+        if goals is not None and goals.multi and not backend.multi_objective:
+            able = sorted(n for n, b in plugins.optimizer_backends.items() if b.multi_objective)
+            raise ConfigError(f"optimizer backend {backend.name!r} optimises one objective; for objectives="
+                              f"[{','.join(goals.names)}] use a backend that takes several: {', '.join(able)}")
+        extra = {"goals": goals} if goals is not None and backend.multi_objective else {}
+        optimizer = backend.build(spec, space, settings.budget, settings.num_workers, settings.seed, **extra)
+    except BaseException:
+        executor.close()
+        raise
+    return Prepared(config, system, setup, space, spec, settings, optimizer, executor, goals, robust)
 
 
 def flatten(config: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
@@ -174,7 +190,7 @@ def run(
     prepares every job of a sweep before the first starts). ``job`` is what the progress
     display calls the run in a sweep ("job 2/6").
     """
-    opened = open_run(prepared or prepare(config), run_dir, launch_dir or Path.cwd(), job)
+    opened = open_run(prepared or prepare(config, launch=True), run_dir, launch_dir or Path.cwd(), job)
     try:
         drive(opened)
     except KeyboardInterrupt:
@@ -199,50 +215,51 @@ def run(
 
 
 def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path, job: str = "") -> OpenRun:
-    """Make the run directory, its writers, the tracker and the executor; reload the checkpoint if resuming."""
+    """Make the run directory, its writers and the tracker, and launch the executor's workers (unless
+    ``prepare`` did); reload the checkpoint if resuming. If anything fails, the workers are stopped."""
+    executor = prepared.executor
+    # The workers start up (import, build their evaluators) while the head builds the tracker and the run's
+    # files; drive waits for them.
+    executor.launch(prepared.setup.make_evaluator)
+    try:
+        return _open(prepared, run_dir, launch_dir, job)
+    except BaseException:  # a checkpoint, a tracker or a file that cannot be made: the workers go too
+        executor.close()
+        raise
+
+
+def _open(prepared: Prepared, run_dir: Path, launch_dir: Path, job: str) -> OpenRun:
     cfg, space, settings = prepared.config, prepared.space, prepared.settings
     previous = previous_run(prepared)
     run_dir = Path(settings.resume) if previous is not None else run_dir
     run_dir.mkdir(parents=True, exist_ok=True)
-    plugins = registry()
     public = _public(cfg)
     run_fingerprint = fingerprint(public, space.describe(), set(RunSettings.keys()))
     if previous is not None:
         prepared.optimizer.close()  # the checkpoint's optimiser carries on instead
     state = previous.state if previous is not None else LoopState(optimizer=prepared.optimizer)
-
-    executor = plugins.executor(cfg["executor"]["name"]).build(cfg["executor"], settings.num_workers)
+    tracker = registry().tracker(cfg["tracking"]["name"]).build(cfg["tracking"], launch_dir)
+    atomic_write(run_dir / CONFIG, yaml.safe_dump(public, sort_keys=False).encode())
+    goals = prepared.goals
+    constrained = [c.name for c in goals.constraints] if goals is not None else []
+    history = HistoryWriter(run_dir / HISTORY, space, prepared.setup.metrics, keep=state.evaluations,
+                            constraints=constrained)
+    best_writer: BestWriter | ParetoWriter
+    if goals is not None and goals.multi:
+        best_writer = ParetoWriter(run_dir, space, goals, _identity(prepared), float(settings.checkpoint_interval))
+        best_writer.write(state)
+    else:
+        best_writer = BestWriter(run_dir / BEST, space, _identity(prepared), float(settings.checkpoint_interval))
+        if state.best is not None:
+            best_writer.write(state.best)
+    checkpointer = Checkpointer(run_dir, run_fingerprint, tracker, history, float(settings.checkpoint_interval))
     robust = prepared.robust
+    progress = Progress(settings.budget, settings.progress, job=job, scenarios=robust.count if robust else 1)
+    observers = [history, best_writer, tracker, progress, checkpointer]
     if robust is not None:
-        executor = ScenarioExecutor(executor, robust, settings.penalty, prepared.setup.metrics)
-    # The workers start up (import, build their evaluators) while the head builds the tracker (MLflow's
-    # import and store: about two seconds) and the run's files; drive waits for them.
-    executor.launch(prepared.setup.make_evaluator)
-    try:
-        tracker = plugins.tracker(cfg["tracking"]["name"]).build(cfg["tracking"], launch_dir)
-        atomic_write(run_dir / CONFIG, yaml.safe_dump(public, sort_keys=False).encode())
-        goals = prepared.goals
-        constrained = [c.name for c in goals.constraints] if goals is not None else []
-        history = HistoryWriter(run_dir / HISTORY, space, prepared.setup.metrics, keep=state.evaluations,
-                                constraints=constrained)
-        best_writer: BestWriter | ParetoWriter
-        if goals is not None and goals.multi:
-            best_writer = ParetoWriter(run_dir, space, goals, _identity(prepared), float(settings.checkpoint_interval))
-            best_writer.write(state)
-        else:
-            best_writer = BestWriter(run_dir / BEST, space, _identity(prepared), float(settings.checkpoint_interval))
-            if state.best is not None:
-                best_writer.write(state.best)
-        checkpointer = Checkpointer(run_dir, run_fingerprint, tracker, history, float(settings.checkpoint_interval))
-        progress = Progress(settings.budget, settings.progress, job=job, scenarios=robust.count if robust else 1)
-        observers = [history, best_writer, tracker, progress, checkpointer]
-        if robust is not None:
-            observers.insert(1, ScenarioLog(run_dir / SCENARIOS, robust, state.generation))
-        return OpenRun(prepared, run_dir, launch_dir, public, previous, state, tracker, executor, history,
-                       best_writer, checkpointer, observers)
-    except BaseException:  # a tracker or a file that cannot be made: the workers go too
-        executor.close()
-        raise
+        observers.insert(1, ScenarioLog(run_dir / SCENARIOS, robust, state.generation))
+    return OpenRun(prepared, run_dir, launch_dir, public, previous, state, tracker, prepared.executor, history,
+                   best_writer, checkpointer, observers)
 
 
 def drive(opened: OpenRun) -> None:

@@ -85,6 +85,7 @@ class SweepParentRun(Callback):
             experiment=str(tracking.get("experiment") or config.system.name), run_name=sweep_dir.name,
             params={"overrides": " ".join(config.hydra.overrides.task)}, tags=tags,
         ))
+        tracker.opened()  # its id goes into the sweep's file, for the jobs to nest under
         sweep_dir.mkdir(parents=True, exist_ok=True)
         document = {"experiment": experiment, "tracking_uri": tracker.uri, "parent_run_id": tracker.run_id}
         (sweep_dir / SWEEP_FILE).write_text(yaml.safe_dump(document, sort_keys=False), encoding="utf-8")

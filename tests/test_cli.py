@@ -145,3 +145,30 @@ def test_executor_and_plugin_settings_are_checked_before_anything_is_written(tmp
     (line,) = done.stderr.strip().splitlines()
     assert line.startswith("mdopt: error: ") and message in line, done.stderr
     assert list(tmp_path.iterdir()) == []  # no run directory, no mlflow.db
+
+
+def test_a_store_that_cannot_be_opened_gives_one_line_naming_it(tmp_path):
+    # The run is opened in the background (mlflow_tracker.MlflowTracker.start); its failure still ends
+    # the command with one line, once the loop meets it.
+    (tmp_path / "mlflow.db").write_text("not a database\n")
+    done = mdopt(tmp_path, "system=uav_stub", "budget=48", "progress=none")
+    assert done.returncode == 1, done.stderr
+    assert "Traceback" not in done.stderr
+    (line,) = [line for line in done.stderr.splitlines() if line.startswith("mdopt: error:")]
+    assert f"cannot open the run in the MLflow store sqlite:///{tmp_path / 'mlflow.db'}:" in line
+    assert "file is not a database" in line and "tracking=none" in line
+
+
+def test_a_bad_job_of_a_sweep_stops_the_workers_its_first_job_launched(tmp_path, monkeypatch):
+    # validate launches the first job's workers as it prepares it (so they start while the head goes on);
+    # the second job, bad, must take them down with it. In this process, to see its children.
+    import multiprocessing
+
+    from mdopt import cli
+    from mdopt.errors import MdoptError
+
+    monkeypatch.chdir(tmp_path)
+    cli.register_search_path()
+    with pytest.raises(MdoptError, match="nope"):
+        cli.validate(["system=uav_stub", "optimizer=cma,nope", "executor.processes=2"], multirun=True)
+    assert multiprocessing.active_children() == []

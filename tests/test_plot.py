@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from mdopt.plot import NO_FEASIBLE, convergence_figure
+from mdopt.plot import FEASIBLE_SHARE, NO_FEASIBLE, convergence_figure
 from mdopt.stats import GenerationStats
 
 
@@ -33,8 +33,10 @@ def test_generations_without_a_feasible_candidate_are_shaded_named_and_their_sha
     assert _spans(objective) == _spans(share) == [(-0.5, 0.5), (2.5, 4.5)]
     labels = objective.get_legend_handles_labels()[1]
     assert labels.count("no feasible candidate") == 1
-    bars = [p for p in share.patches if p.get_gid() != NO_FEASIBLE]
-    assert [round(b.get_height(), 6) for b in bars] == [round(100 * f / 8, 6) for f in feasible]
+    (bars,) = [c for c in share.collections if c.get_gid() == FEASIBLE_SHARE]
+    boxes = [(*path.vertices.min(axis=0), *path.vertices.max(axis=0)) for path in bars.get_paths()]
+    assert [tuple(round(v, 6) for v in box) for box in boxes] == [
+        (g - 0.4, 0.0, g + 0.4, round(100 * f / 8, 6)) for g, f in enumerate(feasible)]
     (crosses,) = [line for line in share.lines if line.get_marker() == "x"]
     assert list(crosses.get_xdata()) == [0, 3, 4] and not np.any(crosses.get_ydata())
     assert share.get_ylabel() == "feasible [%]"

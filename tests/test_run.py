@@ -11,7 +11,7 @@ import yaml
 
 from mdopt import ConfigError, EvaluationError, SpaceError, StorageError, UnknownNameError
 from mdopt.loop import candidate_seed, loss_of
-from mdopt.run import run
+from mdopt.run import prepare, run
 from mdopt.stats import covariance_norm
 from mdopt.system import Outcome
 from support import history_rows as _rows
@@ -164,4 +164,26 @@ def test_workers_launched_before_a_failing_set_up_are_stopped(tmp_path, make_con
     (tmp_path / "run" / "config.yaml").mkdir(parents=True)  # the run's config cannot be written
     with pytest.raises(StorageError, match="config.yaml"):
         run(make_config(budget=8, executor={"name": "local", "processes": 2}), tmp_path / "run")
+    assert multiprocessing.active_children() == []
+
+
+def test_workers_launched_while_the_optimiser_is_built_are_stopped_if_the_config_is_bad(make_config):
+    # prepare(launch=True) starts the workers before the optimiser's import and build; a config
+    # found bad after that (an objective no metric has) must not leave them running.
+    config = make_config(executor={"name": "local", "processes": 2}, objectives=["nope"])
+    with pytest.raises(ConfigError, match="nope"):
+        prepare(config, launch=True)
+    assert multiprocessing.active_children() == []
+
+
+def test_prepare_launches_the_workers_only_when_asked(make_config):
+    config = make_config(executor={"name": "local", "processes": 2})
+    idle = prepare(config)
+    assert multiprocessing.active_children() == []
+    launched = prepare(config, launch=True)
+    try:
+        assert len(multiprocessing.active_children()) == 2
+    finally:
+        launched.executor.close()
+    idle.executor.close()
     assert multiprocessing.active_children() == []

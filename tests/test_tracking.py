@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import csv
+import math
+import sqlite3
 from pathlib import Path
 
 from mlflow.tracking import MlflowClient
@@ -58,6 +60,7 @@ def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(t
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     tracker = mlflow_tracker.MlflowTracker(uri, artifact_root=tmp_path / "mlruns")
     tracker.start(RunInfo(experiment="offload", run_name="r", params={}, tags={}))
+    assert tracker.opened()
     generations = 60  # a batch each, all but the first through the writer process
     for generation in range(generations):
         stats = GenerationStats(generation, 8 * (generation + 1), 1.0 / (generation + 1), 2.0, 0.5, 1.0, 8, 0, 0,
@@ -70,3 +73,37 @@ def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(t
     assert sorted(m.step for m in best) == list(range(generations))
     assert {m.step: m.value for m in best}[generations - 1] == 1.0 / generations
     assert client.get_run(tracker.run_id).info.status == "FINISHED"
+
+
+def _report(generation: int):
+    from mdopt.loop import GenerationReport
+    from mdopt.stats import GenerationStats
+
+    stats = GenerationStats(generation, 8 * (generation + 1), 1.0 / (generation + 1), 2.0, 0.5, 1.0, 8, 0, 0,
+                            math.nan, 0.0)
+    return GenerationReport(stats, (), None, False)
+
+
+def test_the_loop_goes_on_while_the_run_is_opened_and_its_first_metrics_arrive(tmp_path, monkeypatch):
+    # start opens the MLflow run in a thread (MLflow's imports cost the head seconds); generations
+    # observed meanwhile wait in the buffer. Here the store is held locked while they come.
+    from mdopt.tracking import mlflow_tracker
+    from mdopt.tracking.base import RunInfo
+
+    monkeypatch.setattr(mlflow_tracker, "_FLUSH_SECONDS", 0.0)  # a flush is due after every generation
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    tracker = mlflow_tracker.build({"uri": uri}, tmp_path)  # the store is made here, if missing
+    holder = sqlite3.connect(tmp_path / "mlflow.db", isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")  # no other connection reads or writes until the commit
+    tracker.start(RunInfo(experiment="busy", run_name="r", params={"budget": "24"}, tags={}))
+    for generation in range(3):
+        tracker.on_generation(_report(generation), None)  # type: ignore[arg-type]
+    assert not tracker.opened(wait=False)  # nothing waited for the locked store
+    holder.execute("COMMIT")
+    holder.close()
+    assert tracker.opened()
+    tracker.finish("FINISHED")
+    client = MlflowClient(tracking_uri=uri)
+    assert [m.step for m in client.get_metric_history(tracker.run_id, "evaluations")] == [0, 1, 2]
+    assert client.get_run(tracker.run_id).data.params == {"budget": "24"}
+

@@ -13,6 +13,7 @@ shows in results.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import signal
 import time
@@ -49,6 +50,9 @@ def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> No
             connection.send((ticket, evaluate_safely(evaluator, candidate)))
     except (EOFError, OSError):  # the head is gone (its end of the pipe closed, or reset when it was killed)
         return
+    # Told to stop: the interpreter's exit would go over the whole heap (the simulator's libraries) with the
+    # garbage collector, 0.2 s the head waits for; frozen, it is skipped, and atexit handlers still run.
+    gc.freeze()
 
 
 @dataclass(eq=False)  # a worker is itself, not its fields: found in lists by identity, cheaply

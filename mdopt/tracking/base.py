@@ -30,7 +30,16 @@ class Tracker(Observer):
     location: str = ""
 
     def start(self, info: RunInfo) -> None:
-        """Called once before the first generation."""
+        """Called once before the first generation. It may open the run in the background, for
+        the loop need not wait for it; then :meth:`opened` says when it is done."""
+
+    def opened(self, wait: bool = True) -> bool:
+        """Whether the run is open and ``run_id`` final, after waiting for it if ``wait``.
+
+        Checkpoints keep ``run_id``, so they are not saved before. An error in opening the run
+        is raised here (and by the observer's next generation).
+        """
+        return True
 
     def catch_up(self, stats: Sequence[GenerationStats]) -> None:
         """Called on resuming, before the first new generation, with the statistics of every

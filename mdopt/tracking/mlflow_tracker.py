@@ -14,12 +14,13 @@ MLflow itself retries an unreachable server for minutes.
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
+from ..errors import ConfigError, TrackingError
 from ..loop import GenerationReport, LoopState
 from ..stats import GenerationStats
 from .base import RunInfo, Tracker
@@ -39,15 +40,20 @@ def default_uri(launch_dir: Path) -> str:
 
 class MlflowTracker(Tracker):
     """``artifact_root``, if given, is where new experiments keep their artifacts (the
-    default store keeps them beside ``mlflow.db``, not in whatever directory is current)."""
+    default store keeps them beside ``mlflow.db``, not in whatever directory is current).
+
+    ``start`` opens the run in a thread: MLflow's client and store cost the head about two
+    seconds of imports (MLflow's, SQLAlchemy's models), and the loop's first generations need
+    not wait for them; their metrics wait in the buffer meanwhile.
+    """
 
     def __init__(self, uri: str, artifact_root: Path | None = None) -> None:
-        from mlflow.tracking import MlflowClient
-
         self.uri = uri
         self.artifact_root = artifact_root
         self.location = uri
-        self._client = MlflowClient(tracking_uri=uri)
+        self._client: Any = None
+        self._opening: threading.Thread | None = None
+        self._failure: BaseException | None = None
         self._pending: list[Point] = []
         self._already: set[int] = set()
         self._last_flush = time.monotonic()
@@ -60,19 +66,42 @@ class MlflowTracker(Tracker):
         self.experiment_id: str | None = None
 
     def start(self, info: RunInfo) -> None:
-        from mlflow.entities import Param, RunTag
+        self._opening = threading.Thread(target=self._open, args=(info,), name="mdopt-mlflow-open", daemon=True)
+        self._opening.start()
 
-        self.experiment_id = self._experiment(info.experiment)
-        if info.resume_id is not None:
-            self.run_id = info.resume_id
-            self._client.update_run(self.run_id, status="RUNNING")
-            return
-        run = self._client.create_run(self.experiment_id, run_name=info.run_name, tags=dict(info.tags))
-        self.run_id = run.info.run_id
-        params = [Param(k, str(v)[:_PARAM_VALUE_LIMIT]) for k, v in info.params.items()]
-        for start in range(0, len(params), _BATCH):
-            self._client.log_batch(self.run_id, params=params[start : start + _BATCH])
-        self._client.log_batch(self.run_id, tags=[RunTag("mdopt.run_name", info.run_name)])
+    def opened(self, wait: bool = True) -> bool:
+        opening = self._opening
+        if opening is not None:
+            if not wait and opening.is_alive():
+                return False
+            opening.join()
+            self._opening = None
+            if self._failure is not None:
+                raise self._failure
+        return self.run_id is not None
+
+    def _open(self, info: RunInfo) -> None:
+        try:
+            from mlflow.entities import Param, RunTag
+            from mlflow.tracking import MlflowClient
+
+            self._client = client = MlflowClient(tracking_uri=self.uri)
+            self.experiment_id = self._experiment(info.experiment)
+            if info.resume_id is not None:
+                client.update_run(info.resume_id, status="RUNNING")
+                self.run_id = info.resume_id
+                return
+            run = client.create_run(self.experiment_id, run_name=info.run_name, tags=dict(info.tags))
+            params = [Param(k, str(v)[:_PARAM_VALUE_LIMIT]) for k, v in info.params.items()]
+            for start in range(0, len(params), _BATCH):
+                client.log_batch(run.info.run_id, params=params[start : start + _BATCH])
+            client.log_batch(run.info.run_id, tags=[RunTag("mdopt.run_name", info.run_name)])
+            self.run_id = run.info.run_id
+        except Exception as error:  # raised in the loop's thread, by opened
+            lines = [line for line in str(error).splitlines() if line.strip()] or [type(error).__name__]
+            self._failure = TrackingError(
+                f"cannot open the run in the MLflow store {self.uri}: {lines[0]}; "
+                "repair or move the store, choose another with tracking.uri=..., or run with tracking=none")
 
     def _experiment(self, name: str) -> str:
         found = self._client.get_experiment_by_name(name)
@@ -89,7 +118,7 @@ class MlflowTracker(Tracker):
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
         self._buffer(report.stats)
-        if time.monotonic() - self._last_flush >= _FLUSH_SECONDS:
+        if time.monotonic() - self._last_flush >= _FLUSH_SECONDS and self.opened(wait=False):
             self.flush()
             since = self._counting_since
             if self._writer is None and since is not None and self._spent > OFFLOAD_SHARE * (time.monotonic() - since):
@@ -98,7 +127,7 @@ class MlflowTracker(Tracker):
     def catch_up(self, stats: Sequence[GenerationStats]) -> None:
         # The store says which generations arrived before the interruption; results are
         # deterministic, so a generation that is run again is not logged twice.
-        if self.run_id is None:
+        if not self.opened():
             return
         self._already = {m.step for m in self._client.get_metric_history(self.run_id, "evaluations")}
         for generation in stats:
@@ -136,7 +165,7 @@ class MlflowTracker(Tracker):
             self._spent += self._last_flush - started
 
     def finish(self, status: str, artifacts: Sequence[Path] = ()) -> None:
-        if self.run_id is None:
+        if not self.opened():
             return
         try:
             self.flush()
