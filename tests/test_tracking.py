@@ -5,8 +5,10 @@ from __future__ import annotations
 import csv
 import math
 import sqlite3
+import time
 from pathlib import Path
 
+import pytest
 from mlflow.tracking import MlflowClient
 
 from mdopt.run import run
@@ -48,8 +50,6 @@ def test_runs_share_an_experiment_named_by_tracking_experiment(tmp_path, make_co
 
 
 def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(tmp_path, monkeypatch):
-    import math
-
     from mdopt.loop import GenerationReport
     from mdopt.stats import GenerationStats
     from mdopt.tracking import mlflow_tracker
@@ -61,12 +61,15 @@ def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(t
     tracker = mlflow_tracker.MlflowTracker(uri, artifact_root=tmp_path / "mlruns")
     tracker.start(RunInfo(experiment="offload", run_name="r", params={}, tags={}))
     assert tracker.opened()
-    generations = 60  # a batch each, all but the first through the writer process
+    generations = 60  # a batch each: the first pays the set-up and is not judged, the second moves them
     for generation in range(generations):
         stats = GenerationStats(generation, 8 * (generation + 1), 1.0 / (generation + 1), 2.0, 0.5, 1.0, 8, 0, 0,
                                 math.nan, 0.0)
         tracker.on_generation(GenerationReport(stats, (), None, False), None)  # type: ignore[arg-type]
-        assert tracker.offloaded == (generation >= 1)  # the first batch, which pays the set-up, is not judged
+    deadline = time.monotonic() + 60
+    while not tracker.offloaded and time.monotonic() < deadline:  # the tracker's thread writes the batches
+        time.sleep(0.01)
+    assert tracker.offloaded
     tracker.finish("FINISHED")
     client = MlflowClient(tracking_uri=uri)
     best = client.get_metric_history(tracker.run_id, "best")
@@ -107,3 +110,20 @@ def test_the_loop_goes_on_while_the_run_is_opened_and_its_first_metrics_arrive(t
     assert [m.step for m in client.get_metric_history(tracker.run_id, "evaluations")] == [0, 1, 2]
     assert client.get_run(tracker.run_id).data.params == {"budget": "24"}
 
+
+
+def test_metrics_the_store_refuses_end_the_run_with_one_line(tmp_path, monkeypatch):
+    # The tracker's thread writes the batches; what the store says is raised in the loop's thread.
+    from mdopt.errors import TrackingError
+    from mdopt.tracking import mlflow_tracker
+    from mdopt.tracking.base import RunInfo
+
+    monkeypatch.setattr(mlflow_tracker, "_FLUSH_SECONDS", 0.0)
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    tracker = mlflow_tracker.build({"uri": uri}, tmp_path)
+    tracker.start(RunInfo(experiment="refused", run_name="r", params={}, tags={}))
+    assert tracker.opened()
+    MlflowClient(tracking_uri=uri).delete_run(tracker.run_id)  # no more metrics are taken for it
+    tracker.on_generation(_report(0), None)  # type: ignore[arg-type]
+    with pytest.raises(TrackingError, match=f"refused the metrics of run {tracker.run_id}: .*'active' state"):
+        tracker.finish("FINISHED")

@@ -2,17 +2,19 @@
 
 The default store is ``sqlite:///<launch dir>/mlflow.db``, so every run and every sweep job
 started from one directory lands in one store that ``mlflow ui`` there shows. Metrics are
-buffered and sent in one ``log_batch`` call at most once a second (and at the end): the
-loop can run thousands of evaluations a second, and the history file already holds every
-row, so nothing is lost if the process dies between two flushes. Once writing them costs
-more than ``OFFLOAD_SHARE`` of the run's time (a fast evaluator with small generations),
-the batches go to a child process that writes them (:mod:`.metric_writer`), and the loop
-no longer waits for the store. :func:`check` tries a tracking URI before the run starts:
-MLflow itself retries an unreachable server for minutes.
+buffered and handed over at most once a second (and at the end) to the tracker's thread,
+which writes each batch in one ``log_batch`` call while the loop goes on: the loop can run
+thousands of evaluations a second, and the history file already holds every row, so nothing
+is lost if the process dies between two batches. Once writing them costs more than
+``OFFLOAD_SHARE`` of the run's time (a fast evaluator with small generations: the thread
+then holds the GIL the loop needs), the batches go to a child process that writes them
+(:mod:`.metric_writer`). :func:`check` tries a tracking URI before the run starts: MLflow
+itself retries an unreachable server for minutes.
 """
 
 from __future__ import annotations
 
+import queue
 import sys
 import threading
 import time
@@ -42,9 +44,11 @@ class MlflowTracker(Tracker):
     """``artifact_root``, if given, is where new experiments keep their artifacts (the
     default store keeps them beside ``mlflow.db``, not in whatever directory is current).
 
-    ``start`` opens the run in a thread: MLflow's client and store cost the head about two
-    seconds of imports (MLflow's, SQLAlchemy's models), and the loop's first generations need
-    not wait for them; their metrics wait in the buffer meanwhile.
+    The store is written by a thread of the tracker's own, so the loop never waits for it:
+    ``start`` has it open the run (MLflow's client and store cost the head about two seconds
+    of imports, MLflow's and SQLAlchemy's models), then it writes each batch of metrics the
+    loop hands over. Batches wait in the buffer until the run is open. What the thread meets
+    (a store that cannot be opened, a write refused) is raised in the loop's thread.
     """
 
     def __init__(self, uri: str, artifact_root: Path | None = None) -> None:
@@ -52,13 +56,16 @@ class MlflowTracker(Tracker):
         self.artifact_root = artifact_root
         self.location = uri
         self._client: Any = None
-        self._opening: threading.Thread | None = None
-        self._failure: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        self._open_done = threading.Event()
+        self._batches: queue.SimpleQueue[list[Point] | None] = queue.SimpleQueue()
+        self._failure: TrackingError | None = None
         self._pending: list[Point] = []
         self._already: set[int] = set()
         self._last_flush = time.monotonic()
-        # Seconds this process spent writing metrics since the first write (which also pays
-        # SQLAlchemy's one-off set-up, so it is not counted), to judge their share of the time.
+        # Seconds the thread spent writing metrics since the first write (which also pays
+        # SQLAlchemy's one-off set-up, so it is not counted), to judge their share of the time:
+        # the thread holds the GIL the loop needs while it writes.
         self._spent = 0.0
         self._counting_since: float | None = None
         self._writer: MetricWriter | None = None
@@ -66,63 +73,19 @@ class MlflowTracker(Tracker):
         self.experiment_id: str | None = None
 
     def start(self, info: RunInfo) -> None:
-        self._opening = threading.Thread(target=self._open, args=(info,), name="mdopt-mlflow-open", daemon=True)
-        self._opening.start()
+        self._thread = threading.Thread(target=self._serve, args=(info,), name="mdopt-mlflow", daemon=True)
+        self._thread.start()
 
     def opened(self, wait: bool = True) -> bool:
-        opening = self._opening
-        if opening is not None:
-            if not wait and opening.is_alive():
-                return False
-            opening.join()
-            self._opening = None
-            if self._failure is not None:
-                raise self._failure
-        return self.run_id is not None
-
-    def _open(self, info: RunInfo) -> None:
-        try:
-            from mlflow.entities import Param, RunTag
-            from mlflow.tracking import MlflowClient
-
-            self._client = client = MlflowClient(tracking_uri=self.uri)
-            self.experiment_id = self._experiment(info.experiment)
-            if info.resume_id is not None:
-                client.update_run(info.resume_id, status="RUNNING")
-                self.run_id = info.resume_id
-                return
-            run = client.create_run(self.experiment_id, run_name=info.run_name, tags=dict(info.tags))
-            params = [Param(k, str(v)[:_PARAM_VALUE_LIMIT]) for k, v in info.params.items()]
-            for start in range(0, len(params), _BATCH):
-                client.log_batch(run.info.run_id, params=params[start : start + _BATCH])
-            client.log_batch(run.info.run_id, tags=[RunTag("mdopt.run_name", info.run_name)])
-            self.run_id = run.info.run_id
-        except Exception as error:  # raised in the loop's thread, by opened
-            lines = [line for line in str(error).splitlines() if line.strip()] or [type(error).__name__]
-            self._failure = TrackingError(
-                f"cannot open the run in the MLflow store {self.uri}: {lines[0]}; "
-                "repair or move the store, choose another with tracking.uri=..., or run with tracking=none")
-
-    def _experiment(self, name: str) -> str:
-        found = self._client.get_experiment_by_name(name)
-        if found is not None:
-            return found.experiment_id
-        location = None if self.artifact_root is None else (self.artifact_root / name).resolve().as_uri()
-        try:
-            return self._client.create_experiment(name, artifact_location=location)
-        except Exception:  # another sweep job created it a moment ago
-            found = self._client.get_experiment_by_name(name)
-            if found is None:
-                raise
-            return found.experiment_id
+        if self._thread is not None and wait:
+            self._open_done.wait()
+        self._raise_failure()
+        return self._open_done.is_set() and self.run_id is not None
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
         self._buffer(report.stats)
         if time.monotonic() - self._last_flush >= _FLUSH_SECONDS and self.opened(wait=False):
             self.flush()
-            since = self._counting_since
-            if self._writer is None and since is not None and self._spent > OFFLOAD_SHARE * (time.monotonic() - since):
-                self._writer = MetricWriter(self.uri, self.run_id)  # type: ignore[arg-type]  # set once flushed
 
     def catch_up(self, stats: Sequence[GenerationStats]) -> None:
         # The store says which generations arrived before the interruption; results are
@@ -146,37 +109,115 @@ class MlflowTracker(Tracker):
         self._pending.extend((k, float(v), stamp, stats.generation) for k, v in stats.metrics().items())
 
     def flush(self) -> None:
+        """Hand the buffered metrics to the thread, once the run is open; returns at once."""
         if self.run_id is None or not self._pending:
             return
-        started = time.monotonic()
-        if self._writer is not None:
-            self._writer.send(self._pending)
-        else:
-            from mlflow.entities import Metric
-
-            metrics = [Metric(*point) for point in self._pending]
-            for start in range(0, len(metrics), 1000):  # MLflow's limit of metrics per call
-                self._client.log_batch(self.run_id, metrics=metrics[start : start + 1000])
+        self._batches.put(self._pending)
         self._pending = []
         self._last_flush = time.monotonic()
-        if self._counting_since is None:
-            self._counting_since = self._last_flush
-        else:
-            self._spent += self._last_flush - started
 
     def finish(self, status: str, artifacts: Sequence[Path] = ()) -> None:
-        if not self.opened():
+        if self._thread is None:
             return
+        self._open_done.wait()
+        self.flush()
+        self._batches.put(None)
+        self._thread.join()
+        self._thread = None
+        failure, self._failure = self._failure, None  # what the thread met, unless it was raised already
+        if self.run_id is not None:
+            try:
+                try:
+                    for path in artifacts:
+                        if path.exists():
+                            self._client.log_artifact(self.run_id, str(path))
+                finally:
+                    self._client.set_terminated(self.run_id, status=status)
+            except Exception as error:
+                failure = failure or TrackingError(
+                    f"the MLflow store {self.uri} refused to close run {self.run_id}: {_first_line(error)}")
+        if failure is not None:
+            raise failure
+
+    def _raise_failure(self) -> None:
+        failure, self._failure = self._failure, None
+        if failure is not None:
+            raise failure
+
+    # -- the tracker's thread ---------------------------------------------------------------
+
+    def _serve(self, info: RunInfo) -> None:
         try:
-            self.flush()
+            self._open(info)
+        except Exception as error:
+            self._failure = TrackingError(
+                f"cannot open the run in the MLflow store {self.uri}: {_first_line(error)}; "
+                "repair or move the store, choose another with tracking.uri=..., or run with tracking=none")
+            return
+        finally:
+            self._open_done.set()
+        try:
+            while (batch := self._batches.get()) is not None:
+                self._write(batch)
+        except Exception as error:
+            self._failure = TrackingError(
+                f"the MLflow store {self.uri} refused the metrics of run {self.run_id}: {_first_line(error)}")
+        finally:
             if self._writer is not None and not self._writer.close():
                 print("mdopt: some per-generation metrics may be missing from MLflow (see above)", file=sys.stderr)
-            self._writer = None
-            for path in artifacts:
-                if path.exists():
-                    self._client.log_artifact(self.run_id, str(path))
-        finally:
-            self._client.set_terminated(self.run_id, status=status)
+
+    def _open(self, info: RunInfo) -> None:
+        from mlflow.entities import Param, RunTag
+        from mlflow.tracking import MlflowClient
+
+        self._client = client = MlflowClient(tracking_uri=self.uri)
+        self.experiment_id = self._experiment(info.experiment)
+        if info.resume_id is not None:
+            client.update_run(info.resume_id, status="RUNNING")
+            self.run_id = info.resume_id
+            return
+        run = client.create_run(self.experiment_id, run_name=info.run_name, tags=dict(info.tags))
+        params = [Param(k, str(v)[:_PARAM_VALUE_LIMIT]) for k, v in info.params.items()]
+        for start in range(0, len(params), _BATCH):
+            client.log_batch(run.info.run_id, params=params[start : start + _BATCH])
+        client.log_batch(run.info.run_id, tags=[RunTag("mdopt.run_name", info.run_name)])
+        self.run_id = run.info.run_id
+
+    def _experiment(self, name: str) -> str:
+        found = self._client.get_experiment_by_name(name)
+        if found is not None:
+            return found.experiment_id
+        location = None if self.artifact_root is None else (self.artifact_root / name).resolve().as_uri()
+        try:
+            return self._client.create_experiment(name, artifact_location=location)
+        except Exception:  # another sweep job created it a moment ago
+            found = self._client.get_experiment_by_name(name)
+            if found is None:
+                raise
+            return found.experiment_id
+
+    def _write(self, batch: list[Point]) -> None:
+        if self._writer is not None:
+            self._writer.send(batch)
+            return
+        from mlflow.entities import Metric
+
+        started = time.monotonic()
+        metrics = [Metric(*point) for point in batch]
+        for start in range(0, len(metrics), 1000):  # MLflow's limit of metrics per call
+            self._client.log_batch(self.run_id, metrics=metrics[start : start + 1000])
+        now = time.monotonic()
+        if self._counting_since is None:
+            self._counting_since = now
+            return
+        self._spent += now - started
+        if self._spent > OFFLOAD_SHARE * (now - self._counting_since):
+            self._writer = MetricWriter(self.uri, self.run_id)  # type: ignore[arg-type]  # open by now
+
+
+def _first_line(error: BaseException) -> str:
+    lines = [line for line in str(error).splitlines() if line.strip()]
+    return lines[0] if lines else type(error).__name__
 
 
 def _uri(settings: Mapping[str, Any]) -> str | None:
