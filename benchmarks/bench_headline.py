@@ -28,6 +28,10 @@ the tree's peak, since the processes' peaks need not coincide and pages shared b
 them (libraries, Ray's object store) count once per process. The largest sum of ``Pss``
 (``/proc/PID/smaps_rollup``: shared pages divided among their users) over the samples is
 the "peak PSS", close to the memory the run really took, and a lower bound, being sampled.
+Reading ``smaps_rollup`` costs the kernel about 20 ms each time for the headline's four
+processes, a tenth of a core at this rate, which would slow the run it measures: so PSS is
+read in one more run of each configuration, after the timed ones, which read only
+``status`` and ``stat`` (under 2 ms a sample).
 The head's own peak is given too, from ``wait4``'s ``ru_maxrss`` (exact). Runs share one
 launch directory, so the timed runs find an existing MLflow store as repeated use does;
 a short warm-up run (budget 240) per configuration is not counted. The last column, "others", is
@@ -86,11 +90,12 @@ def _kib(text: str, field: str) -> int:
 
 
 class Sampler(threading.Thread):
-    """Reads VmHWM and Pss of every process carrying ``MARK=mark`` every ``interval`` seconds."""
+    """Reads VmHWM (and Pss, if ``pss``) of every process carrying ``MARK=mark`` every ``interval`` seconds."""
 
-    def __init__(self, mark: str, interval: float = 0.2) -> None:
+    def __init__(self, mark: str, pss: bool, interval: float = 0.2) -> None:
         super().__init__(daemon=True)
         self.needle = f"{MARK}={mark}".encode()
+        self.pss = pss
         self.interval = interval
         self.hwm: dict[int, int] = {}  # pid -> KiB
         self.cpu: dict[int, float] = {}  # pid -> CPU seconds (user + system) at the last look
@@ -117,8 +122,9 @@ class Sampler(threading.Thread):
                 with open(f"/proc/{pid}/stat") as handle:
                     times = handle.read().rpartition(")")[2].split()[11:13]  # utime, stime
                 self.cpu[pid] = (int(times[0]) + int(times[1])) / TICK
-                with open(f"/proc/{pid}/smaps_rollup") as handle:
-                    pss += _kib(handle.read(), "Pss:")
+                if self.pss:
+                    with open(f"/proc/{pid}/smaps_rollup") as handle:
+                        pss += _kib(handle.read(), "Pss:")
             except OSError:  # gone meanwhile
                 continue
             self.hwm[pid] = max(self.hwm.get(pid, 0), hwm)
@@ -129,10 +135,10 @@ class Sampler(threading.Thread):
         self.join()
 
 
-def measure(workdir: Path, args: list[str]) -> Measurement:
+def measure(workdir: Path, args: list[str], pss: bool = False) -> Measurement:
     mark = uuid.uuid4().hex
     env = {**os.environ, MARK: mark, "HYDRA_FULL_ERROR": "0"}
-    sampler = Sampler(mark)
+    sampler = Sampler(mark, pss)
     sampler.start()
     busy, mine, started = busy_seconds(), self_seconds(), time.perf_counter()
     with open(workdir / "stderr.txt", "w") as stderr:
@@ -189,17 +195,18 @@ def main() -> None:
                 runs = [measure(workdir, command) for _ in range(args.repeats)]
                 seconds = statistics.median(m.seconds for m in runs)
                 spread = f"{min(m.seconds for m in runs):.1f}..{max(m.seconds for m in runs):.1f}"
-                lines.append((executor, tracking, seconds, spread, runs))
+                pss_peak = measure(workdir, command, pss=True).pss_peak_mb
+                lines.append((executor, tracking, seconds, spread, runs, pss_peak))
                 print(f"  {executor}, tracking {tracking}: {seconds:.1f} s", flush=True)
         after = serial_loop_seconds(args.budget, workdir)
         ideal = (before + after) / 4
         print(f"baseline again: serial loop {after:.1f} s; ideal two-core loop {ideal:.1f} s (the mean, halved)")
         print(f"{'executor':<9}{'tracking':<9}{'wall [s]':>9}{'/ ideal':>9}{'min..max [s]':>15}"
               f"{'sum RSS peaks':>15}{'peak PSS':>10}{'head':>8}{'procs':>7}{'others':>10}")
-        for executor, tracking, seconds, spread, runs in lines:
+        for executor, tracking, seconds, spread, runs, pss_peak in lines:
             print(f"{executor:<9}{tracking:<9}{seconds:>9.1f}{seconds / ideal:>9.2f}{spread:>15}"
                   f"{statistics.median(m.hwm_sum_mb for m in runs):>12.0f} MB"
-                  f"{statistics.median(m.pss_peak_mb for m in runs):>7.0f} MB"
+                  f"{pss_peak:>7.0f} MB"
                   f"{statistics.median(m.head_mb for m in runs):>5.0f} MB"
                   f"{statistics.median(m.processes for m in runs):>7.0f}"
                   f"{max(m.others for m in runs):>10.0%}", flush=True)

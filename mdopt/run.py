@@ -308,9 +308,10 @@ def _steady_head() -> Iterator[None]:
     One native thread (``mdopt/threads.py``), and the set-up's objects (modules, config,
     plugins: a quarter of a million) frozen out of the garbage collector, which otherwise
     scans them at every full collection: about 5 % of a fast loop, as Nevergrad's
-    parameters make many short-lived cycles.
+    parameters make many short-lived cycles. They are frozen without a collection first:
+    it would take the head 0.1 to 0.25 s while the workers wait for their first candidates,
+    and the set-up's garbage (a few thousand objects) is collected once they are unfrozen.
     """
-    gc.collect()
     gc.freeze()
     try:
         with one_native_thread():
