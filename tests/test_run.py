@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import time
 
 import numpy as np
 import pytest
@@ -179,10 +180,13 @@ def test_workers_launched_while_the_optimiser_is_built_are_stopped_if_the_config
 def test_prepare_launches_the_workers_only_when_asked(make_config):
     config = make_config(executor={"name": "local", "processes": 2})
     idle = prepare(config)
-    assert multiprocessing.active_children() == []
     launched = prepare(config, launch=True)
     try:
-        assert len(multiprocessing.active_children()) == 2
+        deadline = time.monotonic() + 60  # the pool is made in a thread (the fork server's first import)
+        while len(multiprocessing.active_children()) < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.2)
+        assert len(multiprocessing.active_children()) == 2  # the launched pool's, and none of the idle one
     finally:
         launched.executor.close()
     idle.executor.close()

@@ -73,14 +73,14 @@ def test_a_study_stopped_by_ctrl_c_resumes_to_the_same_trials(launch, tmp_path):
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     deadline = time.monotonic() + 120
-    while (not trials.is_file() or len(trials.read_text().splitlines()) < 100) and time.monotonic() < deadline:
+    while (not trials.is_file() or len(trials.read_text().splitlines()) < 101) and time.monotonic() < deadline:
         time.sleep(0.05)
     process.send_signal(signal.SIGINT)
     _, error = process.communicate(timeout=60)
     assert process.returncode == 130, error
     assert "run the same command again to resume" in error
     kept = len(rows(trials))
-    assert 100 <= kept < 624
+    assert 100 <= kept < 624  # stopped after the 100 trials waited for (a header and 100 rows), before the end
     again = mdopt(launch, *args[1:], "--out", str(tmp_path / "cut"))
     assert again.returncode == 0, again.stderr
     assert trials.read_text() == (tmp_path / "whole" / "gaussian_trials.csv").read_text()

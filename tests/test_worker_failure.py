@@ -31,11 +31,11 @@ BUDGET = 64
 
 
 def _kill_one_worker_mid_run(
-    tmp_path: Path, make_config: Any, executor: dict[str, Any], mark: str, is_worker: Any, is_busy: Any = None,
+    tmp_path: Path, make_config: Any, executor: dict[str, Any], find_workers: Any, is_busy: Any = None,
 ) -> tuple[RunResult, int, set[int]]:
     """Run the slow system on two workers, SIGKILL one once the first generation is in (one
     that ``is_busy`` says is evaluating, if given), and return the result, the victim and
-    every worker pid seen in the run."""
+    every worker pid seen in the run. ``find_workers()`` gives the live workers: pid -> command."""
     params = make_config()["system"]["params"]
     run_dir = tmp_path / "run"
     background = Background(make_config(system={"name": "slow", "params": params}, budget=BUDGET,
@@ -43,7 +43,7 @@ def _kill_one_worker_mid_run(
     background.wait_for_rows(8)
     deadline = time.monotonic() + 10  # workers of an earlier run may take a moment to exit
     while True:
-        workers = {pid: command for pid, command in marked(mark).items() if is_worker(command)}
+        workers = find_workers()
         busy = [pid for pid, command in workers.items() if is_busy is None or is_busy(command)]
         if (len(workers) == 2 and busy) or time.monotonic() > deadline:
             break
@@ -53,7 +53,7 @@ def _kill_one_worker_mid_run(
     victim = busy[0]
     os.kill(victim, signal.SIGKILL)
     while background.running:  # a replacement should appear while the run goes on
-        seen |= {pid for pid, command in marked(mark).items() if is_worker(command)}
+        seen |= set(find_workers())
         time.sleep(0.02)
     return background.wait(), victim, seen
 
@@ -72,19 +72,46 @@ def reference(tmp_path: Path, make_config: Any) -> Path:
     return tmp_path / "reference"
 
 
-def test_a_killed_local_worker_is_replaced_and_its_evaluation_retried(tmp_path, make_config, monkeypatch, reference):
-    mark = uuid.uuid4().hex
-    monkeypatch.setenv(MARK, mark)  # inherited by the pool's worker processes
+def _children(parents: set[int]) -> dict[int, str]:
+    """Live processes whose parent is one of ``parents``: pid -> command line."""
+    found: dict[int, str] = {}
+    for entry in os.scandir("/proc"):
+        if not entry.name.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry.name}/stat") as handle:
+                fields = handle.read().rpartition(")")[2].split()
+            if fields[0] == "Z" or int(fields[1]) not in parents:
+                continue
+            with open(f"/proc/{entry.name}/cmdline", "rb") as handle:
+                found[int(entry.name)] = handle.read().replace(b"\0", b" ").decode(errors="replace").strip()
+        except OSError:
+            continue
+    return found
 
-    def is_worker(command: str) -> bool:
-        return "spawn_main" in command and "resource_tracker" not in command
 
-    executor = {"name": "local", "processes": 2}
-    result, victim, seen = _kill_one_worker_mid_run(tmp_path, make_config, executor, mark, is_worker)
+@pytest.mark.parametrize("start_method", ["forkserver", "spawn"])
+def test_a_killed_local_worker_is_replaced_and_its_evaluation_retried(
+    tmp_path, make_config, monkeypatch, reference, start_method,
+):
+    if start_method == "spawn":  # fresh interpreters, children of this process and marked as it is
+        mark = uuid.uuid4().hex
+        monkeypatch.setenv(MARK, mark)  # inherited by the pool's worker processes
+
+        def find_workers() -> dict[int, str]:
+            return {pid: c for pid, c in marked(mark).items() if "spawn_main" in c and "resource_tracker" not in c}
+    else:  # forks of this process's fork server (which may be older than this test)
+
+        def find_workers() -> dict[int, str]:
+            servers = {pid for pid, c in _children({os.getpid()}).items() if "multiprocessing.forkserver" in c}
+            return _children(servers)
+
+    executor = {"name": "local", "processes": 2, "start_method": start_method}
+    result, victim, seen = _kill_one_worker_mid_run(tmp_path, make_config, executor, find_workers)
     assert result.status == "FINISHED" and result.evaluations == BUDGET
     _assert_undisturbed(tmp_path / "run", reference)
     assert victim in seen and len(seen) == 3  # two workers, and one started in the victim's place
-    assert not any(is_worker(c) for c in marked(mark).values())  # the pool is gone after the run
+    assert not find_workers()  # the pool is gone after the run
 
 
 # -- on Ray -----------------------------------------------------------------------------------
@@ -110,8 +137,11 @@ def _is_actor(command: str) -> bool:
 
 
 def test_a_killed_ray_worker_is_replaced_and_its_evaluation_retried(tmp_path, make_config, ray_mark, reference):
+    def find_actors() -> dict[int, str]:
+        return {pid: command for pid, command in marked(ray_mark).items() if _is_actor(command)}
+
     result, victim, seen = _kill_one_worker_mid_run(
-        tmp_path, make_config, {"name": "ray"}, ray_mark, _is_actor, lambda command: command.endswith(".evaluate")
+        tmp_path, make_config, {"name": "ray"}, find_actors, lambda command: command.endswith(".evaluate")
     )
     assert result.status == "FINISHED" and result.evaluations == BUDGET
     _assert_undisturbed(tmp_path / "run", reference)

@@ -9,6 +9,13 @@ candidate it was evaluating retried on a fresh worker (and the one queued behind
 handed out again), and one that runs past ``eval_timeout`` is killed and its candidate
 recorded as failed. Outcomes come back in the candidates' order, so scheduling never
 shows in results.
+
+Where the platform has it (POSIX), the workers come from multiprocessing's forkserver: a
+server process imports the evaluator's module once and each worker is a fork of it, so the
+simulator's libraries are imported once, not once a worker (about a second of a core each,
+on the race car). The first fork waits for that import, so the pool is made in a thread
+while the head goes on. A forked worker ends without the interpreter's exit (atexit handlers
+do not run in it); ``executor.start_method=spawn`` gives each worker a fresh interpreter.
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ from __future__ import annotations
 import gc
 import multiprocessing
 import signal
+import threading
 import time
 from collections import deque
 from collections.abc import Mapping
@@ -31,7 +39,9 @@ from .inflight import DEPTH, MAX_RETRIES, PooledExecutor
 from .settings import available_cpus, positive
 
 _START_TIMEOUT = 300.0  # seconds a new worker may take to import and build its evaluator
-START_METHOD = "spawn"  # a fresh interpreter per worker: no state forked from the head
+# Each worker a fork of a server process that imported the evaluator's module once, not of the head
+# (whose threads and libraries a fork would copy); where there is none (Windows), a fresh interpreter.
+START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
 
 
 def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> None:
@@ -85,21 +95,50 @@ class LocalExecutor(PooledExecutor):
         self._context = multiprocessing.get_context(start_method)
         self._workers: list[_Worker] = []
         self._make_evaluator: EvaluatorFactory | None = None
+        self._launcher: threading.Thread | None = None
+        self._launch_error: Exception | None = None
 
     # -- life cycle -------------------------------------------------------------------------
 
     def launch(self, make_evaluator: EvaluatorFactory) -> None:
-        if not self._workers:
+        if not self._workers and self._launcher is None:
             self._make_evaluator = make_evaluator
+            if self._context.get_start_method() == "forkserver":
+                # The server imports the evaluator's module once; each worker is a fork of it. Only the
+                # first launch of the process sets what it imports. The first fork waits for that
+                # import, so the workers are made in a thread while the head goes on.
+                self._context.set_forkserver_preload([__name__, type(make_evaluator).__module__])
+                self._launcher = threading.Thread(target=self._spawn_all, name="mdopt-launch", daemon=True)
+                self._launcher.start()
+            else:
+                self._spawn_all()
+
+    def _spawn_all(self) -> None:
+        try:
             self._workers = [self._spawn() for _ in range(self.parallelism)]
+        except Exception as error:
+            self._launch_error = error
+
+    def _launched(self) -> None:
+        if self._launcher is not None:
+            self._launcher.join()
+            self._launcher = None
+        if self._launch_error is not None:
+            error, self._launch_error = self._launch_error, None
+            raise EvaluationError(f"the local workers could not be started: {error}")
 
     def start(self, make_evaluator: EvaluatorFactory) -> None:
         self.launch(make_evaluator)
+        self._launched()
         for worker in self._workers:
             if not worker.ready:
                 self._await_ready(worker)
 
     def close(self) -> None:
+        try:
+            self._launched()
+        except EvaluationError:
+            pass
         for worker in self._workers:
             try:
                 worker.connection.send(None)
@@ -223,5 +262,5 @@ def build(settings: Mapping[str, Any], num_workers: int) -> LocalExecutor:
     return LocalExecutor(
         min(processes or available_cpus(), num_workers),
         eval_timeout=positive(settings, "eval_timeout"),
-        start_method=str(settings.get("start_method", START_METHOD)),
+        start_method=str(settings.get("start_method") or START_METHOD),
     )
