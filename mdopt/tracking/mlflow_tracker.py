@@ -63,9 +63,9 @@ class MlflowTracker(Tracker):
         self._pending: list[Point] = []
         self._already: set[int] = set()
         self._last_flush = time.monotonic()
-        # Seconds the thread spent writing metrics since the first write (which also pays
-        # SQLAlchemy's one-off set-up, so it is not counted), to judge their share of the time:
-        # the thread holds the GIL the loop needs while it writes.
+        # CPU seconds the thread spent writing metrics since the first write (which also pays
+        # SQLAlchemy's one-off set-up, so it is not counted), to judge their share of the run's
+        # time: the thread holds the GIL the loop needs while it computes.
         self._spent = 0.0
         self._counting_since: float | None = None
         self._writer: MetricWriter | None = None
@@ -202,7 +202,7 @@ class MlflowTracker(Tracker):
             return
         from mlflow.entities import Metric
 
-        started = time.monotonic()
+        started = time.thread_time()  # this thread's CPU: its wall time would count its waits for the GIL
         metrics = [Metric(*point) for point in batch]
         for start in range(0, len(metrics), 1000):  # MLflow's limit of metrics per call
             self._client.log_batch(self.run_id, metrics=metrics[start : start + 1000])
@@ -210,7 +210,7 @@ class MlflowTracker(Tracker):
         if self._counting_since is None:
             self._counting_since = now
             return
-        self._spent += now - started
+        self._spent += time.thread_time() - started
         if self._spent > OFFLOAD_SHARE * (now - self._counting_since):
             self._writer = MetricWriter(self.uri, self.run_id)  # type: ignore[arg-type]  # open by now
 
