@@ -116,7 +116,7 @@ class LocalExecutor(PooledExecutor):
     def _spawn_all(self) -> None:
         try:
             self._workers = [self._spawn() for _ in range(self.parallelism)]
-        except Exception as error:
+        except Exception as error:  # raised by start, in the head's own thread
             self._launch_error = error
 
     def _launched(self) -> None:

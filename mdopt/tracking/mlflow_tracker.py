@@ -133,7 +133,7 @@ class MlflowTracker(Tracker):
                             self._client.log_artifact(self.run_id, str(path))
                 finally:
                     self._client.set_terminated(self.run_id, status=status)
-            except Exception as error:
+            except Exception as error:  # as for the opening; the thread's own failure, if any, is said first
                 failure = failure or TrackingError(
                     f"the MLflow store {self.uri} refused to close run {self.run_id}: {_first_line(error)}")
         if failure is not None:
@@ -149,7 +149,7 @@ class MlflowTracker(Tracker):
     def _serve(self, info: RunInfo) -> None:
         try:
             self._open(info)
-        except Exception as error:
+        except Exception as error:  # whatever MLflow or SQLAlchemy raise: said in the loop's thread, in one line
             self._failure = TrackingError(
                 f"cannot open the run in the MLflow store {self.uri}: {_first_line(error)}; "
                 "repair or move the store, choose another with tracking.uri=..., or run with tracking=none")
@@ -159,7 +159,7 @@ class MlflowTracker(Tracker):
         try:
             while (batch := self._batches.get()) is not None:
                 self._write(batch)
-        except Exception as error:
+        except Exception as error:  # as for the opening
             self._failure = TrackingError(
                 f"the MLflow store {self.uri} refused the metrics of run {self.run_id}: {_first_line(error)}")
         finally:
