@@ -218,8 +218,8 @@ def open_run(prepared: Prepared, run_dir: Path, launch_dir: Path, job: str = "")
     """Make the run directory, its writers and the tracker, and launch the executor's workers (unless
     ``prepare`` did); reload the checkpoint if resuming. If anything fails, the workers are stopped."""
     executor = prepared.executor
-    # The workers start up (import, build their evaluators) while the head builds the tracker and the run's
-    # files; drive waits for them.
+    # Unless prepare launched them already (the CLI's first job, run()), the workers start up (import, build
+    # their evaluators) while the head builds the tracker and the run's files; drive waits for them.
     executor.launch(prepared.setup.make_evaluator)
     try:
         return _open(prepared, run_dir, launch_dir, job)

@@ -50,8 +50,6 @@ def test_runs_share_an_experiment_named_by_tracking_experiment(tmp_path, make_co
 
 
 def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(tmp_path, monkeypatch):
-    from mdopt.loop import GenerationReport
-    from mdopt.stats import GenerationStats
     from mdopt.tracking import mlflow_tracker
     from mdopt.tracking.base import RunInfo
 
@@ -63,9 +61,7 @@ def test_metrics_costing_too_much_time_move_to_a_writer_process_and_all_arrive(t
     assert tracker.opened()
     generations = 60  # a batch each: the first pays the set-up and is not judged, the second moves them
     for generation in range(generations):
-        stats = GenerationStats(generation, 8 * (generation + 1), 1.0 / (generation + 1), 2.0, 0.5, 1.0, 8, 0, 0,
-                                math.nan, 0.0)
-        tracker.on_generation(GenerationReport(stats, (), None, False), None)  # type: ignore[arg-type]
+        tracker.on_generation(_report(generation), None)  # type: ignore[arg-type]
     deadline = time.monotonic() + 60
     while not tracker.offloaded and time.monotonic() < deadline:  # the tracker's thread writes the batches
         time.sleep(0.01)

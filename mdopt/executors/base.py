@@ -29,8 +29,8 @@ class Executor(ABC):
 
     def launch(self, make_evaluator: EvaluatorFactory) -> None:
         """Optionally called before ``start``: set the workers going without waiting for them, so that their
-        start-up overlaps the head's own (the tracker's); ``start`` then waits until they are ready. By
-        default nothing: ``start`` does it all."""
+        start-up overlaps the head's own (the optimiser's import and build, the run's files); ``start`` then
+        waits until they are ready. By default nothing: ``start`` does it all."""
 
     @abstractmethod
     def submit(self, candidate: Candidate) -> None:

@@ -60,8 +60,9 @@ def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> No
             connection.send((ticket, evaluate_safely(evaluator, candidate)))
     except (EOFError, OSError):  # the head is gone (its end of the pipe closed, or reset when it was killed)
         return
-    # Told to stop: the interpreter's exit would go over the whole heap (the simulator's libraries) with the
-    # garbage collector, 0.2 s the head waits for; frozen, it is skipped, and atexit handlers still run.
+    # Told to stop: a spawned worker's interpreter exit would go over the whole heap (the simulator's libraries)
+    # with the garbage collector, 0.2 s the head waits for; frozen, it is skipped, and atexit handlers still
+    # run. (A forked worker skips the interpreter's exit altogether.)
     gc.freeze()
 
 
