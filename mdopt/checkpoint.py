@@ -96,7 +96,6 @@ class Checkpointer(Observer):
 
     def save(self, state: LoopState) -> None:
         started = time.monotonic()
-        self.tracker.opened()
         self.history.sync()
         if self.enabled:
             try:
@@ -115,6 +114,7 @@ class Checkpointer(Observer):
             self._wait = max(self.interval, (self._last - started) / MAX_SHARE)
 
     def on_generation(self, report: GenerationReport, state: LoopState) -> None:
-        # The run saves the last one itself; none is saved before the tracker's run is open.
-        if time.monotonic() - self._last >= self._wait and self.tracker.opened(wait=False):
+        # The run saves the last one itself. One saved before the tracker's run is open names no
+        # run: the tracker finds it by the run's directory when resuming.
+        if time.monotonic() - self._last >= self._wait:
             self.save(state)

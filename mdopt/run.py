@@ -277,6 +277,7 @@ def drive(opened: OpenRun) -> None:
             started = time.perf_counter()
             loop.run(state, should_stop=interrupt.requested)
             opened.loop_seconds = time.perf_counter() - started
+        opened.tracker.opened()  # the last checkpoint names the tracker's run
         opened.checkpointer.save(state)
         opened.status = "KILLED" if state.evaluations < settings.budget else "FINISHED"
 
@@ -358,6 +359,7 @@ def _run_info(
         params=flatten(public),
         tags=tags,
         resume_id=previous.tracker_run_id if previous else None,
+        resuming=previous is not None,
     )
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 import sqlite3
 import time
 from pathlib import Path
@@ -11,7 +12,9 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
+from mdopt import StorageError
 from mdopt.run import run
+from mdopt.tracking.store import ensure_sqlite_store
 
 
 def test_a_run_lands_in_the_sqlite_store_with_per_generation_metrics(tmp_path, make_config):
@@ -91,7 +94,8 @@ def test_the_loop_goes_on_while_the_run_is_opened_and_its_first_metrics_arrive(t
 
     monkeypatch.setattr(mlflow_tracker, "_FLUSH_SECONDS", 0.0)  # a flush is due after every generation
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    tracker = mlflow_tracker.build({"uri": uri}, tmp_path)  # the store is made here, if missing
+    ensure_sqlite_store(tmp_path / "mlflow.db", tmp_path / "mlruns")  # as a run before this one left it
+    tracker = mlflow_tracker.build({"uri": uri}, tmp_path)
     holder = sqlite3.connect(tmp_path / "mlflow.db", isolation_level=None)
     holder.execute("BEGIN EXCLUSIVE")  # no other connection reads or writes until the commit
     tracker.start(RunInfo(experiment="busy", run_name="r", params={"budget": "24"}, tags={}))
@@ -106,6 +110,74 @@ def test_the_loop_goes_on_while_the_run_is_opened_and_its_first_metrics_arrive(t
     assert [m.step for m in client.get_metric_history(tracker.run_id, "evaluations")] == [0, 1, 2]
     assert client.get_run(tracker.run_id).data.params == {"budget": "24"}
 
+
+def test_a_first_runs_store_is_made_by_the_trackers_thread_while_the_loop_goes_on(tmp_path, monkeypatch):
+    # Making a SQLite store runs MLflow's migrations, seconds of work: not on the head's path to its first
+    # generation. The generations observed meanwhile wait, and land once the store and the run are made.
+    from mdopt.tracking import mlflow_tracker
+    from mdopt.tracking.base import RunInfo
+
+    monkeypatch.setattr(mlflow_tracker, "_FLUSH_SECONDS", 0.0)
+    tracker = mlflow_tracker.build({}, tmp_path)  # the default store, mlflow.db of the launch directory
+    assert not (tmp_path / "mlflow.db").exists()
+    tracker.start(RunInfo(experiment="first", run_name="r", params={}, tags={}))
+    for generation in range(3):
+        tracker.on_generation(_report(generation), None)  # type: ignore[arg-type]
+    assert tracker.opened()
+    tracker.finish("FINISHED")
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    assert [m.step for m in client.get_metric_history(tracker.run_id, "evaluations")] == [0, 1, 2]
+    experiment = client.get_experiment_by_name("first")
+    assert experiment.artifact_location == (tmp_path / "mlruns" / "first").resolve().as_uri()
+    assert not list(tmp_path.glob(".*.tmp"))  # the store was built aside and renamed into place
+
+
+def test_a_store_that_cannot_be_made_ends_the_run_with_the_systems_reason_in_one_line(tmp_path):
+    # Its directory would be where a file is (filelock, making the lock's directory, says the file exists).
+    from mdopt.tracking import mlflow_tracker
+    from mdopt.tracking.base import RunInfo
+
+    (tmp_path / "plain").write_text("a file, not a directory\n")
+    uri = f"sqlite:///{tmp_path / 'plain' / 'mlflow.db'}"
+    tracker = mlflow_tracker.build({"uri": uri}, tmp_path)
+    tracker.start(RunInfo(experiment="nowhere", run_name="r", params={}, tags={}))
+    with pytest.raises(StorageError, match="^file exists creating the MLflow store " + re.escape(str(tmp_path / "plain" / "mlflow.db"))):
+        tracker.opened()
+    tracker.finish("FAILED")  # nothing more to say: the failure was raised once
+
+
+@pytest.mark.parametrize("name", ["run", "it's"])  # a directory a filter cannot quote is looked for run by run
+def test_a_resume_whose_checkpoint_names_no_run_continues_the_run_its_directory_opened(tmp_path, name):
+    # A checkpoint saved before the tracker's run was open names none; the killed run may have opened it since.
+    from mdopt.tracking import mlflow_tracker
+    from mdopt.tracking.base import RunInfo
+
+    def info(directory: Path, resuming: bool = False) -> RunInfo:
+        return RunInfo(experiment="e", run_name=directory.name, params={"budget": "24"},
+                       tags={"run_dir": str(directory)}, resuming=resuming)
+
+    def tracked(run: RunInfo, generations: range, status: str) -> str:
+        tracker = mlflow_tracker.build({}, tmp_path)
+        tracker.start(run)
+        if run.resuming:
+            tracker.catch_up([_report(g).stats for g in generations])
+        else:
+            for generation in generations:
+                tracker.on_generation(_report(generation), None)  # type: ignore[arg-type]
+        tracker.finish(status)
+        assert tracker.run_id is not None
+        return tracker.run_id
+
+    directory = tmp_path / name
+    neighbour = tracked(info(tmp_path / "neighbour"), range(1), "FINISHED")
+    killed = tracked(info(directory), range(2), "KILLED")
+    assert tracked(info(directory, resuming=True), range(4), "FINISHED") == killed
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    assert [m.step for m in client.get_metric_history(killed, "evaluations")] == [0, 1, 2, 3]  # each once
+    assert client.get_run(killed).info.status == "FINISHED"
+    never_opened = tracked(info(tmp_path / "never", resuming=True), range(2), "FINISHED")
+    again = tracked(info(directory), range(1), "FINISHED")  # a new run in a used directory is not a resume
+    assert len({neighbour, killed, never_opened, again}) == 4
 
 
 def test_metrics_the_store_refuses_end_the_run_with_one_line(tmp_path, monkeypatch):

@@ -19,6 +19,9 @@ class RunInfo:
     params: Mapping[str, str]
     tags: Mapping[str, str]
     resume_id: str | None = None
+    #: Continuing a run directory: its tracker's run is ``resume_id``, or, if its checkpoint was saved
+    #: before that run was open, the one the tracker finds by the directory (``tags["run_dir"]``).
+    resuming: bool = False
 
 
 class Tracker(Observer):
@@ -36,8 +39,9 @@ class Tracker(Observer):
     def opened(self, wait: bool = True) -> bool:
         """Whether the run is open and ``run_id`` final, after waiting for it if ``wait``.
 
-        Checkpoints keep ``run_id``, so they are not saved before. An error in opening the run
-        is raised here (and by the observer's next generation).
+        Checkpoints keep ``run_id``; one saved before the run is open keeps None (see
+        ``RunInfo.resuming``). An error in opening the run is raised here (and by the observer's
+        next generation).
         """
         return True
 

@@ -22,7 +22,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, TrackingError
+from ..errors import ConfigError, MdoptError, TrackingError
 from ..loop import GenerationReport, LoopState
 from ..stats import GenerationStats
 from .base import RunInfo, Tracker
@@ -46,7 +46,8 @@ class MlflowTracker(Tracker):
 
     The store is written by a thread of the tracker's own, so the loop never waits for it:
     ``start`` has it open the run (MLflow's client and store cost the head about two seconds
-    of imports, MLflow's and SQLAlchemy's models), then it writes each batch of metrics the
+    of imports, MLflow's and SQLAlchemy's models, and a first run's SQLite store another
+    second of migrations, under the lock of :mod:`.store`), then it writes each batch of metrics the
     loop hands over. Batches wait in the buffer until the run is open. What the thread meets
     (a store that cannot be opened, a write refused) is raised in the loop's thread.
     """
@@ -54,12 +55,13 @@ class MlflowTracker(Tracker):
     def __init__(self, uri: str, artifact_root: Path | None = None) -> None:
         self.uri = uri
         self.artifact_root = artifact_root
+        self._database = sqlite_path(uri)
         self.location = uri
         self._client: Any = None
         self._thread: threading.Thread | None = None
         self._open_done = threading.Event()
         self._batches: queue.SimpleQueue[list[Point] | None] = queue.SimpleQueue()
-        self._failure: TrackingError | None = None
+        self._failure: MdoptError | None = None
         self._pending: list[Point] = []
         self._already: set[int] = set()
         self._last_flush = time.monotonic()
@@ -148,7 +150,12 @@ class MlflowTracker(Tracker):
 
     def _serve(self, info: RunInfo) -> None:
         try:
+            if self._database is not None:  # a first run's store: seconds of MLflow's migrations, off the loop's path
+                ensure_sqlite_store(self._database, self.artifact_root or Path("mlruns"))  # MLflow's default: ./mlruns
             self._open(info)
+        except MdoptError as error:  # already one line naming the store (a read-only directory, say)
+            self._failure = error
+            return
         except Exception as error:  # whatever MLflow or SQLAlchemy raise: said in the loop's thread, in one line
             self._failure = TrackingError(
                 f"cannot open the run in the MLflow store {self.uri}: {_first_line(error)}; "
@@ -172,9 +179,12 @@ class MlflowTracker(Tracker):
 
         self._client = client = MlflowClient(tracking_uri=self.uri)
         self.experiment_id = self._experiment(info.experiment)
-        if info.resume_id is not None:
-            client.update_run(info.resume_id, status="RUNNING")
-            self.run_id = info.resume_id
+        resume_id = info.resume_id
+        if resume_id is None and info.resuming:
+            resume_id = self._run_of(info.tags["run_dir"])
+        if resume_id is not None:
+            client.update_run(resume_id, status="RUNNING")
+            self.run_id = resume_id
             return
         run = client.create_run(self.experiment_id, run_name=info.run_name, tags=dict(info.tags))
         params = [Param(k, str(v)[:_PARAM_VALUE_LIMIT]) for k, v in info.params.items()]
@@ -182,6 +192,17 @@ class MlflowTracker(Tracker):
             client.log_batch(run.info.run_id, params=params[start : start + _BATCH])
         client.log_batch(run.info.run_id, tags=[RunTag("mdopt.run_name", info.run_name)])
         self.run_id = run.info.run_id
+
+    def _run_of(self, run_dir: str) -> str | None:
+        """The latest run of the experiment that ``run_dir`` opened, if it opened one."""
+        if "'" in run_dir or "\\" in run_dir:  # not quotable in a filter: look through them all
+            runs = self._client.search_runs([self.experiment_id], order_by=["attributes.start_time DESC"],
+                                            max_results=50_000)
+            found = [r for r in runs if r.data.tags.get("run_dir") == run_dir][:1]
+        else:
+            found = self._client.search_runs([self.experiment_id], f"tags.run_dir = '{run_dir}'",
+                                             order_by=["attributes.start_time DESC"], max_results=1)
+        return found[0].info.run_id if found else None
 
     def _experiment(self, name: str) -> str:
         found = self._client.get_experiment_by_name(name)
@@ -267,8 +288,4 @@ def check(settings: Mapping[str, Any]) -> None:
 def build(settings: Mapping[str, Any], launch_dir: Path) -> MlflowTracker:
     uri = _uri(settings)
     artifact_root = launch_dir / "mlruns" if uri is None else None
-    uri = uri or default_uri(launch_dir)
-    database = sqlite_path(uri)
-    if database is not None:
-        ensure_sqlite_store(database, artifact_root or Path("mlruns"))  # MLflow's own default: ./mlruns
-    return MlflowTracker(uri, artifact_root=artifact_root)
+    return MlflowTracker(uri or default_uri(launch_dir), artifact_root=artifact_root)
