@@ -357,6 +357,23 @@ def _task(cfg: Any) -> float | None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
+    """The ``mdopt`` command. A Ctrl-C before a run has begun (its validation, Hydra's set-up,
+    between a sweep's jobs) ends it with one line and exit code 130; one during a run is the
+    run's to handle (:func:`_task`)."""
+    try:
+        _main(argv)
+    except KeyboardInterrupt:
+        try:
+            for prepared in _PREPARED.values():  # the workers launched during validation
+                prepared.executor.close()
+        except KeyboardInterrupt:  # again: leave them, they end with the head's pipes
+            pass
+        _PREPARED.clear()
+        print("mdopt: interrupted", file=sys.stderr)
+        sys.exit(EXIT_INTERRUPTED)
+
+
+def _main(argv: Sequence[str] | None) -> None:
     arguments = [addable(a) for a in (sys.argv[1:] if argv is None else argv)]
     register_search_path()
     try:

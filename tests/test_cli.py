@@ -159,10 +159,49 @@ def test_a_store_that_cannot_be_opened_gives_one_line_naming_it(tmp_path):
     assert "file is not a database" in line and "tracking=none" in line
 
 
+@pytest.mark.parametrize(
+    ("where", "args"),
+    [
+        ("run.prepare", ["-m", "system=uav_stub", "seed=0,1"]),  # validating the second job, the first's launched
+        ("cli._own_directory", ["system=uav_stub"]),  # validated: the job's workers launched, Hydra not started
+    ],
+)
+def test_a_ctrl_c_before_the_run_begins_is_one_line_and_stops_the_launched_workers(
+    tmp_path, monkeypatch, capsys, where, args,
+):
+    # The user's Ctrl-C lands at a chosen point (where Python would raise KeyboardInterrupt for it).
+    import multiprocessing
+    import threading
+
+    from mdopt import cli, run
+
+    module, name = {"run": run, "cli": cli}[where.split(".")[0]], where.split(".")[1]
+    real, calls = getattr(module, name), []
+
+    def interrupted(*a, **k):
+        calls.append(a)
+        if len(calls) == (2 if name == "prepare" else 1):
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    monkeypatch.setattr(module, name, interrupted)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stopped:
+        cli.main([*args, "executor.processes=2", "tracking=none", "progress=none"])
+    assert stopped.value.code == 130
+    assert capsys.readouterr().err == "mdopt: interrupted\n"
+    for thread in threading.enumerate():  # a pool still being made would show its workers only later
+        if thread.name == "mdopt-launch":
+            thread.join(60)
+    assert multiprocessing.active_children() == []
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
 def test_a_bad_job_of_a_sweep_stops_the_workers_its_first_job_launched(tmp_path, monkeypatch):
     # validate launches the first job's workers as it prepares it (so they start while the head goes on);
     # the second job, bad, must take them down with it. In this process, to see its children.
     import multiprocessing
+    import threading
 
     from mdopt import cli
     from mdopt.errors import MdoptError
@@ -171,4 +210,7 @@ def test_a_bad_job_of_a_sweep_stops_the_workers_its_first_job_launched(tmp_path,
     cli.register_search_path()
     with pytest.raises(MdoptError, match="nope"):
         cli.validate(["system=uav_stub", "optimizer=cma,nope", "executor.processes=2"], multirun=True)
+    for thread in threading.enumerate():  # a pool still being made would show its workers only later
+        if thread.name == "mdopt-launch":
+            thread.join(60)
     assert multiprocessing.active_children() == []
