@@ -219,11 +219,21 @@ def validate(overrides: list[str], multirun: bool) -> int:
                 _PREPARED[_job_key(config)] = prepared = prepare(config, launch=number == 0)
                 previous_run(prepared)  # a resume's rules, checked before Hydra writes anything
     except BaseException:
-        for prepared in _PREPARED.values():
-            prepared.executor.close()
-        _PREPARED.clear()
+        _close_prepared()
         raise
     return len(jobs)
+
+
+def _close_prepared() -> None:
+    """Stop the workers launched for the validated jobs and forget the jobs; after a second Ctrl-C
+    meanwhile the rest are left, to end with the head's pipes."""
+    try:
+        for prepared in _PREPARED.values():
+            prepared.executor.close()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        _PREPARED.clear()
 
 
 def _own_directory(overrides: list[str], multirun: bool) -> str:
@@ -363,12 +373,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     try:
         _main(argv)
     except KeyboardInterrupt:
-        try:
-            for prepared in _PREPARED.values():  # the workers launched during validation
-                prepared.executor.close()
-        except KeyboardInterrupt:  # again: leave them, they end with the head's pipes
-            pass
-        _PREPARED.clear()
+        _close_prepared()
         print("mdopt: interrupted", file=sys.stderr)
         sys.exit(EXIT_INTERRUPTED)
 

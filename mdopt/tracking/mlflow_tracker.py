@@ -55,7 +55,6 @@ class MlflowTracker(Tracker):
     def __init__(self, uri: str, artifact_root: Path | None = None) -> None:
         self.uri = uri
         self.artifact_root = artifact_root
-        self._database = sqlite_path(uri)
         self.location = uri
         self._client: Any = None
         self._thread: threading.Thread | None = None
@@ -150,8 +149,9 @@ class MlflowTracker(Tracker):
 
     def _serve(self, info: RunInfo) -> None:
         try:
-            if self._database is not None:  # a first run's store: seconds of MLflow's migrations, off the loop's path
-                ensure_sqlite_store(self._database, self.artifact_root or Path("mlruns"))  # MLflow's default: ./mlruns
+            database = sqlite_path(self.uri)
+            if database is not None:  # a first run's store: seconds of MLflow's migrations, off the loop's path
+                ensure_sqlite_store(database, self.artifact_root or Path("mlruns"))  # MLflow's default: ./mlruns
             self._open(info)
         except MdoptError as error:  # already one line naming the store (a read-only directory, say)
             self._failure = error
@@ -195,14 +195,10 @@ class MlflowTracker(Tracker):
 
     def _run_of(self, run_dir: str) -> str | None:
         """The latest run of the experiment that ``run_dir`` opened, if it opened one."""
-        if "'" in run_dir or "\\" in run_dir:  # not quotable in a filter: look through them all
-            runs = self._client.search_runs([self.experiment_id], order_by=["attributes.start_time DESC"],
-                                            max_results=50_000)
-            found = [r for r in runs if r.data.tags.get("run_dir") == run_dir][:1]
-        else:
-            found = self._client.search_runs([self.experiment_id], f"tags.run_dir = '{run_dir}'",
-                                             order_by=["attributes.start_time DESC"], max_results=1)
-        return found[0].info.run_id if found else None
+        quotable = "'" not in run_dir and "\\" not in run_dir  # else no filter: look through them all
+        runs = self._client.search_runs([self.experiment_id], f"tags.run_dir = '{run_dir}'" if quotable else "",
+                                        order_by=["attributes.start_time DESC"], max_results=1 if quotable else 50_000)
+        return next((r.info.run_id for r in runs if r.data.tags.get("run_dir") == run_dir), None)
 
     def _experiment(self, name: str) -> str:
         found = self._client.get_experiment_by_name(name)
