@@ -22,6 +22,10 @@ itself costs. For pycma also that loop with the handling of the box the backend 
 The head is also split: cma's own ask and tell inside the run (both CMAs are cma's
 ``CMAEvolutionStrategy``; each call is timed with the thread's CPU clock), the rest of the
 loop's thread (mdopt's own work there), and the other threads (the history's writer).
+The default backends are the two CMAs. Optuna's samplers are measured when named
+(``--backends optuna:CmaEsSampler optuna:TPESampler``), best with ``--budget 480``: their ask
+and tell cost 12 to 80 ms an evaluation here, TPE's growing with the trials, so at 2400 they
+take a quarter of an hour.
 
     python benchmarks/bench_loop.py --head [--budget 2400] [--repeats 3] [--num-workers 24] [--backends pycma:CMA ...]
 """
@@ -53,7 +57,7 @@ PARAMS = {f"x{i}": {"subspace": ("physical", "decision", "control")[i % 3], "low
           for i in range(6)}
 # The race car's shape: 100 race-line offsets and 6 scalars.
 RACECAR_PARAMS = {**PARAMS, "line": {"subspace": "decision", "size": 100, "lower": -1.0, "upper": 1.0}}
-HEAD_BACKENDS = ["nevergrad:CMA", "pycma:CMA", "optuna:CmaEsSampler", "optuna:TPESampler"]
+HEAD_BACKENDS = ["nevergrad:CMA", "pycma:CMA"]  # Optuna's, when named: see the docstring
 
 
 class _TimedQuadratic(QuadraticEvaluator):
