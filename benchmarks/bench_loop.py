@@ -25,7 +25,7 @@ loop's thread (mdopt's own work there), and the other threads (the history's wri
 The default backends are the two CMAs. Optuna's samplers are measured when named
 (``--backends optuna:CmaEsSampler optuna:TPESampler``), best with ``--budget 480``: their ask
 and tell cost 12 to 80 ms an evaluation here, TPE's growing with the trials, so at 2400 they
-take a quarter of an hour.
+take over a quarter of an hour.
 
     python benchmarks/bench_loop.py --head [--budget 2400] [--repeats 3] [--num-workers 24] [--backends pycma:CMA ...]
 """
