@@ -13,12 +13,12 @@ from numbers import Integral, Real
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
 from mdopt import ConfigError
 
 from .dynamics import INTEGRATORS
 from .models import DEFAULT_MODEL, STD, model_code
+from .per_step import per_step
 
 # Slots of SimProfile.as_array(), read by the rollout kernel.
 PROF_INTEGRATOR = 0
@@ -33,7 +33,7 @@ STEER_DEADBAND = 1e-4  # rad; inside it the gym stops the steering motor
 MAX_STEER_DELAY = 16  # steps; bounds the rollout's ring buffer
 
 
-@njit(cache=True)
+@per_step
 def actuate(steer_cmd, speed_cmd, delta, v, sv_max, a_max, v_max, v_min, k, k_reverse):
     """Raw inputs (steer_vel, accel) that drive the state (delta, v) toward the command.
 

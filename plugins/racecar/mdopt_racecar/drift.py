@@ -29,6 +29,7 @@ from numba import njit
 
 from .drift_params import FRONT, I_Y_W, R_W, REAR, T_SB, T_SE
 from .dynamics import G, accel_constraint, steering_constraint
+from .per_step import per_step
 from .tyre import held_forces, slip_terms
 from .vehicle import A_MAX, H, I_Z, LF, LR, M, S_MAX, S_MIN, SV_MAX, SV_MIN, V_MAX, V_MIN, V_SWITCH
 
@@ -40,14 +41,14 @@ V_FLOOR = 0.5 * V_BLEND
 WHEEL_RELAX = 0.02  # s; at blend speeds the wheels relax to rolling with this time constant
 
 
-@njit(cache=True)
+@per_step
 def wheel_ground_speeds(p, v, yaw_rate, sin_b, cos_b, sin_d, cos_d):
     """(u_wf, u_wr): each wheel's ground speed along its own plane, >= 0 (b: beta, d: delta)."""
     v_lon = v * cos_b
     return max(0.0, v_lon * cos_d + (v * sin_b + p[LF] * yaw_rate) * sin_d), max(0.0, v_lon)
 
 
-@njit(cache=True)
+@per_step
 def axle_kinematics(p, delta, v, yaw_rate, sin_b, cos_b, a):
     """(alpha_f, alpha_r, F_zf, F_zr): the tyres' slip angles, and their normal loads with the
     load transfer of the acceleration ``a``."""
@@ -63,7 +64,7 @@ def axle_kinematics(p, delta, v, yaw_rate, sin_b, cos_b, a):
     return alpha_f, alpha_r, p[M] * (G * lr - a * p[H]) / lwb, p[M] * (G * lf + a * p[H]) / lwb
 
 
-@njit(cache=True)
+@per_step
 def dynamic_weight(v):
     """The dynamic model's weight in the blend with the kinematic one, 1.0 above ~1.2 m/s."""
     if v > V_BLEND + 20.0 * V_BLEND_WIDTH:  # tanh is 1.0 exactly from 19.1 on: skip it
@@ -71,7 +72,7 @@ def dynamic_weight(v):
     return 0.5 * (math.tanh((v - V_BLEND) / V_BLEND_WIDTH) + 1.0)
 
 
-@njit(cache=True)
+@per_step
 def axle_torques(p, q, a):
     """(front, rear) wheel torques of the acceleration ``a``: drive when > 0, brake otherwise."""
     torque = p[M] * q[R_W] * a
@@ -79,14 +80,14 @@ def axle_torques(p, q, a):
     return share_f * torque, (1.0 - share_f) * torque
 
 
-@njit(cache=True)
+@per_step
 def spin_rate(q, omega, fx, torque):
     """A wheel's angular acceleration under its drive or brake torque and its tyre's force;
     0 once it stands still backwards (the model forbids spinning backwards)."""
     return (torque - q[R_W] * fx) / q[I_Y_W] if omega >= 0.0 else 0.0
 
 
-@njit(cache=True)
+@per_step
 def std_derivatives(p, q, delta, v, psi, yaw_rate, beta, omega_f, omega_r, steer_vel, accel):
     """Time derivatives of the 9 states as a tuple; x and y do not enter."""
     sv, a = input_limits(p, delta, v, steer_vel, accel)
@@ -103,14 +104,14 @@ def std_derivatives(p, q, delta, v, psi, yaw_rate, beta, omega_f, omega_r, steer
                  fx_f, fy_f, fx_r, fy_r)
 
 
-@njit(cache=True)
+@per_step
 def input_limits(p, delta, v, steer_vel, accel):
     """The inputs after the steering and acceleration limits, as the ST model applies them."""
     sv = steering_constraint(delta, steer_vel, p[S_MIN], p[S_MAX], p[SV_MIN], p[SV_MAX])
     return sv, accel_constraint(v, accel, p[V_SWITCH], p[A_MAX], p[V_MIN], p[V_MAX])
 
 
-@njit(cache=True)
+@per_step
 def rates(p, q, delta, v, psi, yaw_rate, beta, sin_b, cos_b, sin_d, cos_d, omega_f, omega_r, sv, a, u_wf, u_wr,
           fx_f, fy_f, fx_r, fy_r):
     """The 9 derivatives from the limited inputs, the wheels' ground speeds and the tyre forces."""

@@ -26,14 +26,13 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .drift import (
     V_FLOOR, WHEEL_RELAX, axle_kinematics, axle_torques, dynamic_weight, input_limits, rates, spin_rate,
     wheel_ground_speeds,
 )
 from .drift_params import FRONT, I_Y_W, R_W, REAR
 from .dynamics import G, wrap_yaw
+from .per_step import per_step
 from .tyre import P_DX1, P_KX1, P_KY1, P_VX1, held_forces, slip_terms
 from .vehicle import I_Z, LF, LR, M
 
@@ -41,7 +40,7 @@ RK4_REACH = 2.5  # RK4 is stable for real eigenvalues down to -2.79 / h; a margi
 MAX_SUBSTEPS = 64
 
 
-@njit(cache=True)
+@per_step
 def substeps(p, q, v, dt):
     """Sub-steps that keep the body's fastest tyre mode, rate ~ g k / v, inside RK4's reach."""
     w_std = dynamic_weight(v)
@@ -52,7 +51,7 @@ def substeps(p, q, v, dt):
     return min(MAX_SUBSTEPS, max(1, int(math.ceil(rate * dt / RK4_REACH))))
 
 
-@njit(cache=True)
+@per_step
 def _implicit_wheel(q, o, omega0, kappa, u_w, alpha, fz, torque, w_std, h, angle_x, dangle_x, weight_x,
                     weight_y, induced_y):
     """The wheel speed after a step of h: implicit Euler linearised at the held slip ``kappa``."""
@@ -68,7 +67,7 @@ def _implicit_wheel(q, o, omega0, kappa, u_w, alpha, fz, torque, w_std, h, angle
     return max(0.0, held + (omega0 - held + h * rate) / (1.0 - h * jac))
 
 
-@njit(cache=True)
+@per_step
 def _held_stage(p, q, delta, v, psi, yaw_rate, beta, kappa_f, kappa_r, hf, hr, steer_vel, accel):
     """The derivatives with the slips and the slip terms ``hf``, ``hr`` held, the wheels
     turning at the held slips."""
@@ -84,7 +83,7 @@ def _held_stage(p, q, delta, v, psi, yaw_rate, beta, kappa_f, kappa_r, hf, hr, s
                  fx_f, fy_f, fx_r, fy_r)
 
 
-@njit(cache=True)
+@per_step
 def _substep(x, y, delta, v, psi, yaw_rate, beta, omega_f, omega_r, steer_vel, accel, p, q, h):
     r_w = q[R_W]
     _, a = input_limits(p, delta, v, steer_vel, accel)
@@ -125,7 +124,7 @@ def _substep(x, y, delta, v, psi, yaw_rate, beta, omega_f, omega_r, steer_vel, a
     return x, y, delta, v, psi, yaw_rate, beta, omega_f, omega_r
 
 
-@njit(cache=True)
+@per_step
 def std_step_scalars(x, y, delta, v, psi, yaw_rate, beta, omega_f, omega_r, steer_vel, accel, p, q, dt):
     """One step of dt with the inputs held, in :func:`substeps` sub-steps; the new 9-tuple."""
     n = substeps(p, q, v, dt)

@@ -27,6 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .per_step import per_step
 from .vehicle import A_MAX, C_SF, C_SR, H, I_Z, LF, LR, M, MU, S_MAX, S_MIN, SV_MAX, SV_MIN, V_MAX, V_MIN, V_SWITCH
 
 G = 9.81
@@ -38,7 +39,7 @@ RK4 = 1
 INTEGRATORS = {"euler": EULER, "rk4": RK4}
 
 
-@njit(cache=True)
+@per_step
 def steering_constraint(delta, steer_vel, s_min, s_max, sv_min, sv_max):
     """Steering velocity after the angle and rate limits: 0 when pushing past an angle limit."""
     if (delta <= s_min and steer_vel <= 0.0) or (delta >= s_max and steer_vel >= 0.0):
@@ -50,7 +51,7 @@ def steering_constraint(delta, steer_vel, s_min, s_max, sv_min, sv_max):
     return steer_vel
 
 
-@njit(cache=True)
+@per_step
 def accel_constraint(v, accel, v_switch, a_max, v_min, v_max):
     """Acceleration after the speed and power limits; above v_switch the drive limit falls as 1/v."""
     upper = a_max * v_switch / v if v > v_switch else a_max
@@ -63,7 +64,7 @@ def accel_constraint(v, accel, v_switch, a_max, v_min, v_max):
     return accel
 
 
-@njit(cache=True)
+@per_step
 def st_derivatives(p, v_kin, delta, v, psi, yaw_rate, beta, steer_vel, accel):
     """Time derivatives of the 7 states as a tuple; x and y do not enter."""
     sv = steering_constraint(delta, steer_vel, p[S_MIN], p[S_MAX], p[SV_MIN], p[SV_MAX])
@@ -104,7 +105,7 @@ def st_derivatives(p, v_kin, delta, v, psi, yaw_rate, beta, steer_vel, accel):
     return (v * math.cos(psi + beta), v * math.sin(psi + beta), sv, a, yaw_rate, dd_psi, d_beta)
 
 
-@njit(cache=True)
+@per_step
 def wrap_yaw(psi):
     """Yaw wrapped to [0, 2 pi)."""
     if psi < 0.0 or psi >= TWO_PI:
@@ -114,7 +115,7 @@ def wrap_yaw(psi):
     return psi
 
 
-@njit(cache=True)
+@per_step
 def step_scalars(x, y, delta, v, psi, yaw_rate, beta, steer_vel, accel, p, v_kin, dt, integrator):
     """One integration step with the inputs held; returns the new state as a 7-tuple."""
     d1 = st_derivatives(p, v_kin, delta, v, psi, yaw_rate, beta, steer_vel, accel)

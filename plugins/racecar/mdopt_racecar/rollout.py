@@ -38,6 +38,7 @@ from .drift_params import DriftParams
 from .drift_step import std_step_scalars
 from .dynamics import step_scalars, wrap_yaw
 from .models import STD, model_code
+from .per_step import per_step
 from .track import T_NX, T_NY, T_S, T_TX, T_TY, T_WL, T_WR, T_X, T_Y, Track
 from .vehicle import A_MAX, LENGTH, LF, LR, SV_MAX, V_MAX, V_MIN, WIDTH, VehicleParams
 
@@ -48,7 +49,7 @@ STATUS_NAMES = ("finished", "collision", "timeout", "diverged")
 IN_STEER_VEL, IN_ACCEL, IN_STEER_CMD, IN_SPEED_CMD = range(4)
 
 
-@njit(cache=True)
+@per_step
 def _offside(track, inv_spacing, idx, x, y, psi, half_length, half_width):
     """True if a footprint corner is off the track; idx holds each corner's nearest index."""
     c = math.cos(psi)
@@ -66,7 +67,7 @@ def _offside(track, inv_spacing, idx, x, y, psi, half_length, half_width):
     return False
 
 
-@njit(cache=True)
+@per_step
 def _arc_coordinate(track, j, x, y):
     return track[T_S, j] + (x - track[T_X, j]) * track[T_TX, j] + (y - track[T_Y, j]) * track[T_TY, j]
 

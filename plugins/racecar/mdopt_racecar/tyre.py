@@ -20,9 +20,10 @@ from dataclasses import astuple, dataclass, fields, replace
 from numbers import Real
 
 import numpy as np
-from numba import njit
 
 from mdopt import ConfigError
+
+from .per_step import per_step
 
 # Slots of PacejkaTyre.as_array(), in field order.
 P_CX1, P_DX1, P_EX1, P_KX1, P_HX1, P_VX1 = range(6)
@@ -95,20 +96,20 @@ class PacejkaTyre:
         return np.array(astuple(self), dtype=np.float64)
 
 
-@njit(cache=True)
+@per_step
 def _magic(b, c, e, x):
     """The magic formula's inner angle C * atan(B x - E (B x - atan(B x)))."""
     bx = b * x
     return c * math.atan(bx - e * (bx - math.atan(bx)))
 
 
-@njit(cache=True)
+@per_step
 def _weight(b, c, e, shift, x):
     """Combined-slip weight cos(magic(x + shift)) / cos(magic(shift))."""
     return math.cos(_magic(b, c, e, x + shift)) / math.cos(_magic(b, c, e, shift))
 
 
-@njit(cache=True)
+@per_step
 def lateral_weight(kappa, alpha, t, o):
     """The factor by which the longitudinal slip ``kappa`` reduces the lateral force."""
     rby = t[o + R_BY2] * (alpha - t[o + R_BY3])
@@ -116,7 +117,7 @@ def lateral_weight(kappa, alpha, t, o):
     return _weight(t[o + R_BY1] / math.sqrt(1.0 + rby * rby), t[o + R_CY1], t[o + R_EY1], t[o + R_HY1], kappa)
 
 
-@njit(cache=True)
+@per_step
 def longitudinal_weight(kappa, alpha, t, o):
     """The factor by which the slip angle ``alpha`` reduces the longitudinal force."""
     rbx = t[o + R_BX2] * kappa
@@ -124,7 +125,7 @@ def longitudinal_weight(kappa, alpha, t, o):
     return _weight(t[o + R_BX1] / math.sqrt(1.0 + rbx * rbx), t[o + R_CX1], t[o + R_EX1], t[o + R_HX1], alpha)
 
 
-@njit(cache=True)
+@per_step
 def slip_terms(kappa, alpha, t, o):
     """The parts of the forces that do not scale with the load, tyre at offset ``o`` of ``t``:
     (angle_x, dangle_x, weight_x, weight_y, induced_y).
@@ -146,7 +147,7 @@ def slip_terms(kappa, alpha, t, o):
     return c * math.atan(inner), c * d_inner / (1.0 + inner * inner), weight_x, weight_y, induced_y
 
 
-@njit(cache=True)
+@per_step
 def longitudinal_force(fz, angle_x, t, o):
     """The pure-slip longitudinal force at the magic-formula angle ``angle_x``.
 
@@ -155,7 +156,7 @@ def longitudinal_force(fz, angle_x, t, o):
     return t[o + P_DX1] * fz * math.sin(angle_x + fz * t[o + P_VX1])
 
 
-@njit(cache=True)
+@per_step
 def pure_lateral(alpha, fz, t, o):
     """Lateral force at slip angle ``alpha`` alone (at zero camber it has no shifts)."""
     c = t[o + P_CY1]
@@ -163,7 +164,7 @@ def pure_lateral(alpha, fz, t, o):
     return t[o + P_DY1] * fz * math.sin(_magic(b, c, t[o + P_EY1], alpha))
 
 
-@njit(cache=True)
+@per_step
 def held_forces(alpha, fz, angle_x, weight_x, weight_y, induced_y, t, o):
     """(F_x, F_y) under combined slip, from the load-free parts of :func:`slip_terms`."""
     rv = t[o + R_VY4] * alpha

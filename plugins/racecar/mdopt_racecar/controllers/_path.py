@@ -18,6 +18,7 @@ from numba import njit
 
 from mdopt import ConfigError
 
+from ..per_step import per_step
 from ..track_geometry import closed_chords
 
 # Rows shared by every packed closed line (race line or track centerline), so one
@@ -39,13 +40,13 @@ P_V = 7  # speed profile, m/s
 N_PATH_ROWS = 8
 
 
-@njit(cache=True)
+@per_step
 def wrap_angle(a):
     """Angle wrapped to (-pi, pi]."""
     return math.pi - (math.pi - a) % (2.0 * math.pi)
 
 
-@njit(cache=True)
+@per_step
 def nearest_full(line, x, y):
     """Index of the line point nearest to (x, y), by a full scan (to start the local search)."""
     best_i = 0
@@ -58,7 +59,7 @@ def nearest_full(line, x, y):
     return best_i
 
 
-@njit(cache=True)
+@per_step
 def nearest_local(line, inv_spacing, i0, x, y):
     """Index of the line point nearest to (x, y), searched locally from the previous index i0.
 

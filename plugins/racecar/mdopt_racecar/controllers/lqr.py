@@ -22,10 +22,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
-from numba.extending import register_jitable
 
 from mdopt import ConfigError
 
+from ..per_step import per_step, per_step_jitable
 from ._config import ControllerConfig, KernelInputs, check_positive
 from ._path import P_COS, P_KAPPA, P_PSI, P_SIN, P_V, P_X, P_Y, nearest_local, wrap_angle
 
@@ -154,7 +154,7 @@ def gain_table(q, r, wheelbase, dt, v_max, dv):
     return table
 
 
-@njit(cache=True)
+@per_step
 def interpolate_gain(gains, dv, v):
     """Gain row at |v|, linear between table rows and held beyond the last."""
     f = abs(v) / dv
@@ -172,7 +172,7 @@ def interpolate_gain(gains, dv, v):
     )
 
 
-@njit(cache=True)
+@per_step
 def lqr_step(path, inv_spacing, i_prev, x, y, psi, v, yaw_rate, beta, wheelbase, gains, gain_dv):
     """(steer_cmd, speed_cmd, nearest index) for the car's centre of gravity."""
     i = nearest_local(path, inv_spacing, i_prev, x, y)
@@ -186,7 +186,7 @@ def lqr_step(path, inv_spacing, i_prev, x, y, psi, v, yaw_rate, beta, wheelbase,
     return steer, path[P_V, i], i
 
 
-@register_jitable
+@per_step_jitable
 def rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
                  wheelbase, dt, memory):
     """LQR as the rollout calls it (a StepKernel): it reads the gain table, not ``params``."""

@@ -32,6 +32,7 @@ from numba.extending import register_jitable
 
 from mdopt import ConfigError
 
+from ..per_step import per_step, per_step_jitable
 from ._config import ControllerConfig, KernelInputs, check_positive
 from ._path import P_KAPPA, P_PSI, P_V, P_X, P_Y, nearest_local, wrap_angle
 from .lqr import LQR
@@ -45,7 +46,7 @@ ITERATIONS = 50
 TOLERANCE = 1e-3
 
 
-@njit(cache=True)
+@per_step
 def _segment_projection(path, j, x, y):
     """(squared distance, fx, fy) from (x, y) to the segment from point j to the next."""
     n = path.shape[1]
@@ -59,7 +60,7 @@ def _segment_projection(path, j, x, y):
     return (x - px) ** 2 + (y - py) ** 2, px, py
 
 
-@njit(cache=True)
+@per_step
 def front_errors(path, inv_spacing, i_prev, x, y, psi, wheelbase):
     """(e_f, theta_e, segment index, nearest point index) for the point one wheelbase ahead."""
     c = math.cos(psi)
@@ -78,7 +79,7 @@ def front_errors(path, inv_spacing, i_prev, x, y, psi, wheelbase):
     return e_f, theta_e, seg, i
 
 
-@njit(cache=True)
+@per_step
 def paper_stanley_step(path, inv_spacing, i_prev, x, y, psi, v, wheelbase, gain):
     """(steer_cmd, speed_cmd, nearest index) of the paper's Stanley."""
     e_f, theta_e, seg, i = front_errors(path, inv_spacing, i_prev, x, y, psi, wheelbase)
@@ -152,7 +153,7 @@ def paper_lqr_step(path, inv_spacing, i_prev, x, y, psi, v, wheelbase, dt, q, r,
     return feedback + path[P_KAPPA, seg] * wheelbase, path[P_V, seg], i
 
 
-@register_jitable
+@per_step_jitable
 def stanley_rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
                          wheelbase, dt, memory):
     """The paper's Stanley as the rollout calls it (a StepKernel): ``params`` is [k]."""

@@ -6,14 +6,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
-from numba.extending import register_jitable
 
+from ..per_step import per_step, per_step_jitable
 from ._config import ControllerConfig, check_positive
 from ._path import P_V, P_X, P_Y, nearest_local
 
 
-@njit(cache=True)
+@per_step
 def pure_pursuit_step(path, inv_spacing, max_chord, i_prev, x, y, psi, wheelbase, lookahead):
     """(steer_cmd, speed_cmd, nearest index) for the car's centre of gravity at (x, y, psi).
 
@@ -63,7 +62,7 @@ def pure_pursuit_step(path, inv_spacing, max_chord, i_prev, x, y, psi, wheelbase
     return math.atan(2.0 * wheelbase * y_goal / dist2), path[P_V, i], i
 
 
-@register_jitable
+@per_step_jitable
 def rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
                  wheelbase, dt, memory):
     """Pure pursuit as the rollout calls it (a StepKernel): ``params`` is [lookahead]."""

@@ -7,9 +7,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
-from numba.extending import register_jitable
 
+from ..per_step import per_step, per_step_jitable
 from ._config import ControllerConfig, check_positive
 from ._path import P_COS, P_PSI, P_SIN, P_V, P_X, P_Y, nearest_local, wrap_angle
 
@@ -17,7 +16,7 @@ if TYPE_CHECKING:
     from ..vehicle import VehicleParams
 
 
-@njit(cache=True)
+@per_step
 def stanley_step(path, inv_spacing, i_prev, x, y, psi, v, lf, gain, softening):
     """(steer_cmd, speed_cmd, nearest index to the front axle).
 
@@ -36,7 +35,7 @@ def stanley_step(path, inv_spacing, i_prev, x, y, psi, v, lf, gain, softening):
     return steer, path[P_V, i], i
 
 
-@register_jitable
+@per_step_jitable
 def rollout_step(params, gains, gain_dv, path, inv_spacing, max_chord, i_path, x, y, psi, v, yaw_rate, beta, lf,
                  wheelbase, dt, memory):
     """Stanley as the rollout calls it (a StepKernel): ``params`` is [k, softening]."""
