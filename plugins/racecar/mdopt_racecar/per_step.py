@@ -7,7 +7,8 @@ passing some twenty arrays (the controller, the model's four RK4 stages, six nea
 searches), and the counts took 44 % of an evaluation's CPU time (perf, 2026-12-24:
 docs/benchmarks-log.md). A function that only reads and writes the arrays it is given, and
 neither makes nor returns one, needs no counts, so these decorators compile it with numba's
-runtime off; numba refuses to compile one that makes an array. The paper's LQR step, which makes arrays at every step, keeps them.
+runtime off; numba refuses to compile one that makes an array. The paper's LQR step, which
+makes arrays at every step, keeps them.
 
 ``_nrt`` is a private option of numba's ``jit``; pyproject.toml bounds numba to the versions
 it was checked with.

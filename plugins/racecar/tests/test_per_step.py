@@ -37,7 +37,8 @@ for controller in (PurePursuit(lookahead=1.0), Stanley(), LQR(), PaperStanley(k=
     counting = []
     for define in re.split(r"\n(?=define )", ir)[1:]:
         name = re.match(r"define [^@]*@([^(]+)\(", define).group(1)
-        if not name.startswith(("NRT_", "nrt_")) and "rollout_kernel" not in name and ("@NRT_incref(" in define or "@NRT_decref(" in define):
+        counts = "@NRT_incref(" in define or "@NRT_decref(" in define
+        if counts and not name.startswith(("NRT_", "nrt_")) and "rollout_kernel" not in name:
             counting.append(name)
     found[type(controller).__name__] = {"steps": result.steps, "counting": counting}
 print(json.dumps(found))
