@@ -149,8 +149,7 @@ def self_intersection(x: np.ndarray, y: np.ndarray) -> tuple[int, int] | None:
 @njit(cache=True)
 def _nearest_segment(cx, cy, start, qx, qy):  # type: ignore[no-untyped-def]
     # Projection onto the segment from vertex `start` to the next: (t, squared distance, offset right).
-    n = cx.shape[0]
-    end = (start + 1) % n
+    end = start + 1 if start + 1 < cx.shape[0] else 0
     ex, ey = cx[end] - cx[start], cy[end] - cy[start]
     rx, ry = qx - cx[start], qy - cy[start]
     t = min(1.0, max(0.0, (rx * ex + ry * ey) / (ex * ex + ey * ey)))
@@ -187,7 +186,11 @@ def walk_projection(cx, cy, cs, length, qx, qy, window):  # type: ignore[no-unty
             for direction in (1, -1):
                 moved = False
                 for _ in range(window):
-                    v = (best + direction) % n
+                    v = best + direction  # wrapped by hand: an integer % is slow in a loop this short
+                    if v == n:
+                        v = 0
+                    elif v < 0:
+                        v = n - 1
                     d = (cx[v] - x) ** 2 + (cy[v] - y) ** 2
                     if d >= best_d:
                         break
@@ -195,7 +198,7 @@ def walk_projection(cx, cy, cs, length, qx, qy, window):  # type: ignore[no-unty
                 if moved:
                     break
         prev = best
-        before = (best - 1) % n
+        before = best - 1 if best > 0 else n - 1
         t0, d0, o0 = _nearest_segment(cx, cy, before, x, y)
         t1, d1, o1 = _nearest_segment(cx, cy, best, x, y)
         if d1 <= d0:

@@ -94,6 +94,20 @@ def test_chords_and_arc_length_are_numpys(spielberg):
 
 
 @pytest.mark.parametrize("kind", ["offset", "paper"])
+def test_the_packed_rows_are_libms_and_numpys(spielberg, kind):
+    # RacePath packs in one jitted pass: the heading's cosine and sine as libm's (Python's math module
+    # calls the same; numpy's did too, on this machine, before), the longest chord as numpy's hypot and max.
+    construction = construction_for(kind, spielberg, 100)
+    for seed, scale in enumerate((0.5, 2.0)):
+        line = RaceLine.build(spielberg, random_offsets(seed, scale), speed=SPEED, construction=construction)
+        cos, sin = [math.cos(a) for a in line.ppsi], [math.sin(a) for a in line.ppsi]
+        rows = (line.px, line.py, cos, sin, line.ppsi, line.pkappa, line.ps, line.pv)
+        assert same_bits(line.packed, np.stack(rows))
+        x, y = line.px, line.py
+        assert line.max_chord == float(np.max(np.hypot(np.diff(np.append(x, x[0])), np.diff(np.append(y, y[0])))))
+
+
+@pytest.mark.parametrize("kind", ["offset", "paper"])
 @pytest.mark.parametrize("margin", [0.0, 0.15])
 def test_the_corridor_check_is_np_interps_arithmetic(spielberg, kind, margin):
     construction = construction_for(kind, spielberg, 100)

@@ -19,7 +19,6 @@ from numba import njit
 from mdopt import ConfigError
 
 from ..per_step import per_step
-from ..track_geometry import closed_chords
 
 # Rows shared by every packed closed line (race line or track centerline), so one
 # search kernel serves both: position and unit tangent.
@@ -116,18 +115,32 @@ def check_closed_line(kind: str, arrays: dict[str, np.ndarray], length: float) -
 
 
 @njit(cache=True)
-def _well_formed(px, py, ppsi, pkappa, ps, pv, length):  # type: ignore[no-untyped-def]
-    # All that RacePath's checks ask of arrays of one length, in one pass: every value and
-    # the length finite, the length positive, ps from 0 rising strictly below the length.
-    if not (math.isfinite(length) and length > 0.0 and ps[0] == 0.0 and ps[ps.shape[0] - 1] < length):
-        return False
-    for i in range(px.shape[0]):
-        if not (math.isfinite(px[i]) and math.isfinite(py[i]) and math.isfinite(ppsi[i])
+def _pack(px, py, ppsi, pkappa, ps, pv, length, packed):  # type: ignore[no-untyped-def]
+    # RacePath's work on arrays of one length, in one pass: the packed rows (P_*), the longest
+    # chord (closing one included, as math.hypot of the differences to the next point), and
+    # whether all that RacePath's checks ask holds: every value and the length finite, the
+    # length positive, ps from 0 rising strictly below the length. Returns (holds, chord).
+    n = px.shape[0]
+    holds = math.isfinite(length) and length > 0.0 and ps[0] == 0.0 and ps[n - 1] < length
+    longest = 0.0
+    for i in range(n):
+        psi = ppsi[i]
+        packed[P_X, i] = px[i]
+        packed[P_Y, i] = py[i]
+        packed[P_COS, i] = math.cos(psi)
+        packed[P_SIN, i] = math.sin(psi)
+        packed[P_PSI, i] = psi
+        packed[P_KAPPA, i] = pkappa[i]
+        packed[P_S, i] = ps[i]
+        packed[P_V, i] = pv[i]
+        j = i + 1 if i + 1 < n else 0
+        longest = max(longest, math.hypot(px[j] - px[i], py[j] - py[i]))
+        if not (math.isfinite(px[i]) and math.isfinite(py[i]) and math.isfinite(psi)
                 and math.isfinite(pkappa[i]) and math.isfinite(ps[i]) and math.isfinite(pv[i])):
-            return False
+            holds = False
         if i > 0 and not ps[i] > ps[i - 1]:
-            return False
-    return True
+            holds = False
+    return holds, longest
 
 
 class PathView(NamedTuple):
@@ -164,19 +177,17 @@ class RacePath:
         length = float(self.plength)
         n = arrays["px"].shape[0] if arrays["px"].ndim == 1 else 0
         shaped = n >= 4 and all(a.shape == (n,) for a in arrays.values())
-        if not (shaped and _well_formed(*arrays.values(), length)):  # the usual case skips the checks one by one
+        packed = np.empty((N_PATH_ROWS, n))
+        holds, longest = _pack(*arrays.values(), length, packed) if shaped else (False, 0.0)
+        if not holds:  # say what is wrong; the usual case skips the checks one by one
             check_closed_line("race line", arrays, length)
             if np.any(np.diff(arrays["ps"]) <= 0.0) or arrays["ps"][0] != 0.0 or arrays["ps"][-1] >= length:
                 raise ConfigError("race line ps must start at 0 and increase strictly below plength")
-        packed = np.empty((N_PATH_ROWS, n))
-        for row, name in zip((P_X, P_Y, P_PSI, P_KAPPA, P_S, P_V), names):
-            packed[row] = arrays[name]
+        for name in names:
             object.__setattr__(self, name, arrays[name])
-        np.cos(arrays["ppsi"], out=packed[P_COS])
-        np.sin(arrays["ppsi"], out=packed[P_SIN])
         object.__setattr__(self, "plength", length)
         object.__setattr__(self, "packed", packed)
-        object.__setattr__(self, "max_chord", float(np.max(closed_chords(arrays["px"], arrays["py"]))))
+        object.__setattr__(self, "max_chord", float(longest))
         object.__setattr__(self, "inv_spacing", n / length)
 
     @property
