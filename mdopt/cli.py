@@ -366,16 +366,33 @@ def _task(cfg: Any) -> float | None:
     return result.best.outcome.objective if result.best else None
 
 
+#: Young collections between two full ones in the command's process (Python's default is 10).
+FULL_COLLECTION_EVERY = 100
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """The ``mdopt`` command. A Ctrl-C before a run has begun (its validation, Hydra's set-up,
     between a sweep's jobs) ends it with one line and exit code 130; one during a run is the
-    run's to handle (:func:`_task`)."""
+    run's to handle (:func:`_task`).
+
+    While it runs, the garbage collector goes over the whole heap ten times less often. The
+    command makes long-lived objects by the hundred thousand (its imports, MLflow's among them in
+    the tracker's thread as the loop starts) and few short-lived cycles that outlive a young
+    collection; at Python's default, full collections of the growing heap took about 1 s of the
+    head's CPU in the race car's headline run, and at this setting none is left
+    (docs/benchmarks-log.md). Python 3.14's incremental collector ignores the setting. The
+    thresholds are put back on return, for a caller whose process goes on.
+    """
+    thresholds = gc.get_threshold()
+    gc.set_threshold(thresholds[0], thresholds[1], FULL_COLLECTION_EVERY)
     try:
         _main(argv)
     except KeyboardInterrupt:
         _close_prepared()
         print("mdopt: interrupted", file=sys.stderr)
         sys.exit(EXIT_INTERRUPTED)
+    finally:
+        gc.set_threshold(*thresholds)
 
 
 def _main(argv: Sequence[str] | None) -> None:

@@ -197,7 +197,10 @@ def run(
         opened.status = "KILLED"
         raise
     finally:
-        close_run(opened)
+        try:
+            close_run(opened)
+        finally:
+            gc.unfreeze()  # frozen by drive as the loop started (_steady_head)
     state, tracker = opened.state, opened.tracker
     return RunResult(
         run_dir=opened.run_dir,
@@ -310,15 +313,15 @@ def _steady_head() -> Iterator[None]:
     plugins: a quarter of a million) frozen out of the garbage collector, which otherwise
     scans them at every full collection: about 5 % of a fast loop, as Nevergrad's
     parameters make many short-lived cycles. They are frozen without a collection first:
-    it would take the head 0.1 to 0.25 s while the workers wait for their first candidates,
-    and the set-up's garbage (a few thousand objects) is collected once they are unfrozen.
+    it would take the head 0.1 to 0.25 s while the workers wait for their first candidates.
+    They stay frozen through the final outputs too (:func:`run` unfreezes them once the run
+    is closed), which would otherwise begin with a full collection of the whole heap, 0.3 s
+    of the race car's command on one core; the set-up's garbage (a few thousand objects) is
+    collected after the run.
     """
     gc.freeze()
-    try:
-        with one_native_thread():
-            yield
-    finally:
-        gc.unfreeze()
+    with one_native_thread():
+        yield
 
 
 def _public(config: Mapping[str, Any]) -> dict[str, Any]:

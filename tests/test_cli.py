@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 from mlflow.tracking import MlflowClient
+from support import at_final_outputs
 from support import history_without_times as history
 
 pytestmark = pytest.mark.e2e  # the mdopt command in subprocesses
@@ -214,3 +215,18 @@ def test_a_bad_job_of_a_sweep_stops_the_workers_its_first_job_launched(tmp_path,
         if thread.name == "mdopt-launch":
             thread.join(60)
     assert multiprocessing.active_children() == []
+
+
+def test_the_command_collects_the_whole_heap_less_often_and_puts_the_collector_back(tmp_path, monkeypatch):
+    # In this process, to see its collector: during a run, ten times fewer full collections than Python's
+    # default; after the command, the caller's thresholds again.
+    import gc
+
+    from mdopt import cli
+
+    seen = at_final_outputs(monkeypatch, gc.get_threshold)
+    monkeypatch.chdir(tmp_path)
+    before = gc.get_threshold()
+    cli.main(["system=uav_stub", "budget=16", "executor=serial", "tracking=none", "progress=none"])
+    assert seen == [(*before[:2], cli.FULL_COLLECTION_EVERY)] and cli.FULL_COLLECTION_EVERY > before[2]
+    assert gc.get_threshold() == before

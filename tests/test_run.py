@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import math
 import multiprocessing
 import time
@@ -15,6 +16,7 @@ from mdopt.loop import candidate_seed, loss_of
 from mdopt.run import prepare, run
 from mdopt.stats import covariance_norm
 from mdopt.system import Outcome
+from support import at_final_outputs
 from support import history_rows as _rows
 from support import history_without_times as _without_times
 
@@ -95,6 +97,17 @@ def test_too_many_failures_stop_the_run(tmp_path, make_config):
     with pytest.raises(EvaluationError, match="8 of 8 evaluations failed in generation 0, above max_failure_rate=0.5"):
         run(config, tmp_path / "run")
     assert len(_rows(tmp_path / "run")) == 8  # the generation was recorded before stopping
+
+
+def test_the_head_collects_no_set_up_objects_until_the_run_is_closed(tmp_path, make_config, monkeypatch):
+    # Frozen as the loop starts, the set-up's objects stay out of the collector through the final outputs
+    # (which would otherwise begin with a full collection of the whole heap), and are back in it after.
+    frozen_at_the_end = at_final_outputs(monkeypatch, gc.get_freeze_count)
+    run(make_config(budget=16), tmp_path / "run")
+    assert frozen_at_the_end[0] > 10_000 and gc.get_freeze_count() == 0
+    with pytest.raises(EvaluationError):
+        run(make_config(system={"name": "broken", "params": make_config()["system"]["params"]}), tmp_path / "broken")
+    assert gc.get_freeze_count() == 0
 
 
 def test_a_hanging_evaluation_is_killed_after_eval_timeout(tmp_path, make_config):
