@@ -379,7 +379,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     command makes long-lived objects by the hundred thousand (its imports, MLflow's among them in
     the tracker's thread as the loop starts) and few short-lived cycles that outlive a young
     collection; at Python's default, full collections of the growing heap took about 1 s of the
-    head's CPU in the race car's headline run, and at this setting none is left
+    head's CPU in the race car's headline run, and at this setting none over 10 ms is left
     (docs/benchmarks-log.md). Python 3.14's incremental collector ignores the setting. The
     thresholds are put back on return, for a caller whose process goes on.
     """
