@@ -6,7 +6,6 @@ import csv
 import os
 import threading
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -128,19 +127,3 @@ class Background:
             raise self.error
         assert self.result is not None
         return self.result
-
-
-def at_final_outputs(monkeypatch: Any, probe: Callable[[], Any]) -> list[Any]:
-    """What ``probe()`` gives each time a run in this process writes its final outputs (which it
-    still writes: ``mdopt.run._final_outputs`` is only wrapped), in a list that fills as runs end."""
-    import mdopt.run
-
-    seen: list[Any] = []
-    final_outputs = mdopt.run._final_outputs
-
-    def observed(*args: Any) -> Any:
-        seen.append(probe())
-        return final_outputs(*args)
-
-    monkeypatch.setattr(mdopt.run, "_final_outputs", observed)
-    return seen

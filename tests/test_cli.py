@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -11,7 +12,6 @@ from pathlib import Path
 import pytest
 import yaml
 from mlflow.tracking import MlflowClient
-from support import at_final_outputs
 from support import history_without_times as history
 
 pytestmark = pytest.mark.e2e  # the mdopt command in subprocesses
@@ -217,16 +217,27 @@ def test_a_bad_job_of_a_sweep_stops_the_workers_its_first_job_launched(tmp_path,
     assert multiprocessing.active_children() == []
 
 
-def test_the_command_collects_the_whole_heap_less_often_and_puts_the_collector_back(tmp_path, monkeypatch):
-    # In this process, to see its collector: during a run, ten times fewer full collections than Python's
-    # default; after the command, the caller's thresholds again.
-    import gc
+# The command's main, its final outputs watched: the collector's thresholds before, during them and after.
+_THRESHOLDS_PROBE = """
+import gc, json, sys
+import mdopt.run
+from mdopt import cli
+seen, final_outputs = [], mdopt.run._final_outputs
+mdopt.run._final_outputs = lambda *args: seen.append(gc.get_threshold()) or final_outputs(*args)
+before = gc.get_threshold()
+cli.main(sys.argv[1:])
+print(json.dumps([before, seen, gc.get_threshold()]))
+"""
 
-    from mdopt import cli
 
-    seen = at_final_outputs(monkeypatch, gc.get_threshold)
-    monkeypatch.chdir(tmp_path)
-    before = gc.get_threshold()
-    cli.main(["system=uav_stub", "budget=16", "executor=serial", "tracking=none", "progress=none"])
-    assert seen == [(*before[:2], cli.FULL_COLLECTION_EVERY)] and cli.FULL_COLLECTION_EVERY > before[2]
-    assert gc.get_threshold() == before
+def test_the_command_collects_the_whole_heap_less_often_and_puts_the_collector_back(tmp_path):
+    # During a run ten times fewer full collections than Python's default; after the command returns, the
+    # caller's thresholds again. A process of its own, as the command's logging and argv are the process's.
+    from mdopt.cli import FULL_COLLECTION_EVERY
+
+    done = subprocess.run([sys.executable, "-c", _THRESHOLDS_PROBE, "system=uav_stub", "budget=16", "executor=serial",
+                           "tracking=none", "progress=none"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    before, during, after = json.loads(done.stdout.splitlines()[-1])
+    assert during == [[*before[:2], FULL_COLLECTION_EVERY]] and FULL_COLLECTION_EVERY > before[2]
+    assert after == before

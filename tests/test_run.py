@@ -16,7 +16,6 @@ from mdopt.loop import candidate_seed, loss_of
 from mdopt.run import prepare, run
 from mdopt.stats import covariance_norm
 from mdopt.system import Outcome
-from support import at_final_outputs
 from support import history_rows as _rows
 from support import history_without_times as _without_times
 
@@ -102,7 +101,11 @@ def test_too_many_failures_stop_the_run(tmp_path, make_config):
 def test_the_head_collects_no_set_up_objects_until_the_run_is_closed(tmp_path, make_config, monkeypatch):
     # Frozen as the loop starts, the set-up's objects stay out of the collector through the final outputs
     # (which would otherwise begin with a full collection of the whole heap), and are back in it after.
-    frozen_at_the_end = at_final_outputs(monkeypatch, gc.get_freeze_count)
+    import mdopt.run
+
+    frozen_at_the_end, final_outputs = [], mdopt.run._final_outputs
+    monkeypatch.setattr(mdopt.run, "_final_outputs",
+                        lambda *args: frozen_at_the_end.append(gc.get_freeze_count()) or final_outputs(*args))
     run(make_config(budget=16), tmp_path / "run")
     assert frozen_at_the_end[0] > 10_000 and gc.get_freeze_count() == 0
     with pytest.raises(EvaluationError):
