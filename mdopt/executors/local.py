@@ -47,6 +47,9 @@ START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_met
 def _worker_main(connection: Connection, make_evaluator: EvaluatorFactory) -> None:
     """A worker's life: build the evaluator, then evaluate whatever arrives until told to stop."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the head's to handle
+    # What the worker has imported (from the server, in a fork) stays out of the garbage collector, which
+    # otherwise began the evaluator's build with a full collection of it: 0.1 s of each race-car worker's start.
+    gc.freeze()
     try:
         evaluator = make_evaluator()
     except Exception as error:

@@ -88,11 +88,13 @@ class _Worker:
     """The actor's body: made a Ray actor class lazily, so ``import mdopt`` never imports Ray."""
 
     def __init__(self, make_evaluator: EvaluatorFactory) -> None:
+        import gc
         import signal
 
         from ..threads import one_native_thread
 
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
+        gc.freeze()  # what the actor imported stays out of the collector, as in a local worker (local.py)
         self._evaluator = make_evaluator()
         one_native_thread()
 
